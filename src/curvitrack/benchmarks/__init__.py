@@ -1,0 +1,1 @@
+"""Benchmarks behind ``curvitrack bench``: timing on this machine, never part of the tests."""

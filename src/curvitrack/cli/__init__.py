@@ -1,0 +1,69 @@
+"""The ``curvitrack`` command line.
+
+Each command lives in its own module and is imported only when it runs, so ``--help`` is fast.
+Every :class:`~curvitrack.errors.InputError` becomes a one-line error message and exit code 2,
+never a traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import click
+
+from curvitrack import __version__
+from curvitrack.errors import InputError
+
+#: command name -> "module:attribute" of its click command (modules under curvitrack.cli).
+COMMANDS: dict[str, str] = {
+    "simulate": "curvitrack.cli.simulate:simulate",
+    "plot": "curvitrack.cli.plot:plot",
+    "import-nmea": "curvitrack.cli.import_nmea:import_nmea",
+    "bench": "curvitrack.cli.bench:bench",
+}
+
+
+class LazyGroup(click.Group):
+    """A click group whose subcommands are imported on first use (pattern from click's docs)."""
+
+    def __init__(self, *args, lazy_commands: dict[str, str] | None = None, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.lazy_commands = dict(lazy_commands or {})
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted({*super().list_commands(ctx), *self.lazy_commands})
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name in self.lazy_commands:
+            module_name, attribute = self.lazy_commands[cmd_name].split(":")
+            return getattr(importlib.import_module(module_name), attribute)
+        return super().get_command(ctx, cmd_name)
+
+
+@click.group(cls=LazyGroup, lazy_commands=COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="curvitrack")
+def cli() -> None:
+    """Predict, chase and land on a fast turning USV; simulate it; reproduce the CurviTrack paper."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit code."""
+    try:
+        cli.main(args=argv, prog_name="curvitrack", standalone_mode=False)
+    except InputError as error:
+        click.echo(f"error: {error}", err=True)
+        return 2
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        return 130
+    except click.ClickException as error:
+        error.show()
+        return error.exit_code
+    except click.exceptions.Exit as exit_:
+        return exit_.exit_code
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,5 @@
+import sys
+
+from curvitrack.cli import main
+
+sys.exit(main())

@@ -1,0 +1,17 @@
+"""``curvitrack bench NAME``: the performance benchmarks (medians measured in one run)."""
+
+from __future__ import annotations
+
+from curvitrack.cli import LazyGroup
+
+import click
+
+#: benchmark name -> "module:attribute" of its click command.
+BENCHMARKS: dict[str, str] = {
+    "sim-vessel": "curvitrack.benchmarks.sim_vessel:sim_vessel",
+}
+
+
+@click.group(cls=LazyGroup, lazy_commands=BENCHMARKS)
+def bench() -> None:
+    """Run a benchmark; each prints medians (and ratios where it compares) measured in one run."""

@@ -1,0 +1,1 @@
+"""UAV control: triple-integrator model, landing MPC, mission (no dependency on curvitrack.sim)."""

@@ -1,0 +1,79 @@
+"""Angles, rotations and frames: the one place for wrap-to-pi.
+
+Conventions (DESIGN.md): world frame ENU (x east, y north, z up); body frame x forward, y left,
+z up; heading is the yaw about +z, counter-clockwise from +x, in radians, wrapped to [-pi, pi).
+Nautical headings (clockwise from north, degrees) are converted at the I/O boundary only, with
+:func:`heading_from_nautical_deg`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64] | float:
+    """Wrap angles [rad] to [-pi, pi). Scalars give a float, arrays an array."""
+    wrapped = np.mod(np.asarray(angle, dtype=float) + math.pi, TWO_PI) - math.pi
+    if np.ndim(wrapped) == 0:
+        return float(wrapped)
+    return wrapped
+
+
+def angle_difference(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64] | float:
+    """Smallest signed difference ``a - b`` [rad], in [-pi, pi)."""
+    return wrap_to_pi(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
+
+
+def unwrap_near(angle: float, reference: float) -> float:
+    """Return ``angle`` shifted by a multiple of 2 pi to lie within pi of ``reference`` [rad]."""
+    return reference + float(wrap_to_pi(angle - reference))
+
+
+def heading_from_nautical_deg(course_deg: ArrayLike) -> NDArray[np.float64] | float:
+    """Convert a nautical heading (deg, clockwise from north) to an ENU heading (rad, CCW from east)."""
+    return wrap_to_pi(np.deg2rad(90.0 - np.asarray(course_deg, dtype=float)))
+
+
+def rotation_2d(heading: float) -> NDArray[np.float64]:
+    """Rotation matrix ``R_wb`` (2 x 2) taking body-frame xy vectors to the world frame."""
+    c, s = math.cos(heading), math.sin(heading)
+    return np.array([[c, -s], [s, c]])
+
+
+def body_to_world_xy(heading: ArrayLike, vx_body: ArrayLike, vy_body: ArrayLike):
+    """Rotate body-frame planar vectors to the world frame; vectorised over ``heading``."""
+    c, s = np.cos(heading), np.sin(heading)
+    return c * vx_body - s * vy_body, s * vx_body + c * vy_body
+
+
+def world_to_body_xy(heading: ArrayLike, vx_world: ArrayLike, vy_world: ArrayLike):
+    """Rotate world-frame planar vectors to the body frame; vectorised over ``heading``."""
+    c, s = np.cos(heading), np.sin(heading)
+    return c * vx_world + s * vy_world, -s * vx_world + c * vy_world
+
+
+def rotation_zyx(roll: float, pitch: float, yaw: float) -> NDArray[np.float64]:
+    """Rotation matrix ``R_wb`` (3 x 3) from ZYX Euler angles [rad]: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def euler_zyx_from_rotation(rotation: NDArray[np.float64]) -> tuple[float, float, float]:
+    """Inverse of :func:`rotation_zyx`: (roll, pitch, yaw) [rad] of a rotation matrix."""
+    pitch = -math.asin(max(-1.0, min(1.0, float(rotation[2, 0]))))
+    roll = math.atan2(float(rotation[2, 1]), float(rotation[2, 2]))
+    yaw = math.atan2(float(rotation[1, 0]), float(rotation[0, 0]))
+    return roll, pitch, float(wrap_to_pi(yaw))

@@ -1,0 +1,1 @@
+"""Files in and out: numeric CSV tables, pose logs, NMEA import, results."""

@@ -1,0 +1,1 @@
+"""USV motion predictors (run on real vehicles: no dependency on curvitrack.sim)."""

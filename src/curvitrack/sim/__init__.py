@@ -1,0 +1,4 @@
+"""The simulated world: vessel dynamics and waves, paths and guidance, sensors, quadrotor, closed loop.
+
+Nothing in :mod:`curvitrack.prediction` or :mod:`curvitrack.control` imports this package.
+"""

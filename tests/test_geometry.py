@@ -1,0 +1,52 @@
+import math
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from curvitrack.geometry import (
+    angle_difference,
+    body_to_world_xy,
+    euler_zyx_from_rotation,
+    heading_from_nautical_deg,
+    rotation_zyx,
+    unwrap_near,
+    world_to_body_xy,
+    wrap_to_pi,
+)
+
+angles = st.floats(-100.0, 100.0, allow_nan=False)
+
+
+@given(angles)
+def test_wrap_to_pi_range_and_equivalence(a):
+    w = wrap_to_pi(a)
+    assert -math.pi <= w < math.pi
+    assert math.isclose(math.cos(w), math.cos(a), abs_tol=1e-9)
+    assert math.isclose(math.sin(w), math.sin(a), abs_tol=1e-9)
+
+
+def test_wrap_to_pi_edges_and_arrays():
+    assert wrap_to_pi(math.pi) == -math.pi
+    np.testing.assert_allclose(wrap_to_pi(np.array([0.0, 3 * math.pi, -3 * math.pi])), [0, -math.pi, -math.pi])
+    assert math.isclose(angle_difference(math.pi - 0.1, -math.pi + 0.1), -0.2, abs_tol=1e-12)
+    assert math.isclose(unwrap_near(-math.pi + 0.1, math.pi - 0.1), math.pi + 0.1, abs_tol=1e-12)
+
+
+def test_nautical_heading_conversion():
+    assert math.isclose(heading_from_nautical_deg(0.0), math.pi / 2)  # north
+    assert math.isclose(heading_from_nautical_deg(90.0), 0.0, abs_tol=1e-12)  # east
+    assert math.isclose(heading_from_nautical_deg(180.0), -math.pi / 2)  # south
+
+
+@given(angles, st.floats(-5, 5), st.floats(-5, 5))
+def test_body_world_round_trip(h, u, v):
+    x, y = body_to_world_xy(h, u, v)
+    u2, v2 = world_to_body_xy(h, x, y)
+    assert math.isclose(u, u2, abs_tol=1e-9) and math.isclose(v, v2, abs_tol=1e-9)
+
+
+@given(st.floats(-1.2, 1.2), st.floats(-1.2, 1.2), st.floats(-3.1, 3.1))
+def test_euler_round_trip(r, p, y):
+    rr, pp, yy = euler_zyx_from_rotation(rotation_zyx(r, p, y))
+    np.testing.assert_allclose([rr, pp, yy], [r, p, y], atol=1e-9)
