@@ -1,0 +1,184 @@
+"""Fossen 3-DOF manoeuvring model of a twin-thruster surface vessel (surge, sway, yaw).
+
+Equation of motion (Fossen 2021, Handbook of Marine Craft Hydrodynamics, eq. 6.111 restricted to
+3 DOF with the centre of gravity at the body origin)::
+
+    M nu_dot + C_RB(nu) nu + C_A(nu) nu + D(nu) nu = tau,    nu = [u, v, r]
+
+with M = diag(m + a11, m + a22, Izz + a66) (a11 = -Xudot, a22 = -Yvdot, a66 = -Nrdot), damping
+D(nu) nu = [Xu u + Xuu|u|u, Yv v + Yvv|v|v, Nr r + Nrr|r|r] (magnitudes), and written out::
+
+    (m + a11) u_dot =  X + (m + a22) v r - Xu u - Xuu |u| u
+    (m + a22) v_dot =    - (m + a11) u r - Yv v - Yvv |v| v
+    (Izz + a66) r_dot = N + (a11 - a22) u v - Nr r - Nrr |r| r      (Munk moment optional)
+
+The Coriolis/centripetal terms are dropped when ``apply_coriolis`` is False (VRX Gazebo-11,
+osrf/vrx#441). Thrust: tau = [Fl + Fr, 0, (Fr - Fl) b] with b the thrusters' lateral offset,
+each force saturated to [-max_reverse, max_forward] and optionally lagging its command with a
+first-order time constant. Kinematics in the world frame (ENU, heading CCW from east)::
+
+    x_dot = u cos(psi) - v sin(psi),  y_dot = u sin(psi) + v cos(psi),  psi_dot = r
+
+Integration: classic RK4 on plain Python floats (no numpy in the step: one 600 s run is tens of
+thousands of steps). The fastest eigenvalue of the presets is below 15 1/s, far inside RK4's
+stability limit 2.8 / dt for dt <= 0.05 s.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from curvitrack.errors import InputError
+from curvitrack.sim.vessel_presets import VesselParams, steady_speed
+
+
+class VesselState(NamedTuple):
+    """State of the vessel (SI units).
+
+    Attributes:
+        x, y: position of the body origin (= deck centre) in the world frame ENU [m].
+        heading: yaw [rad], CCW from +x, *continuous* (not wrapped) so that it integrates
+            smoothly; wrap it with :func:`curvitrack.geometry.wrap_to_pi` for output.
+        surge, sway: body-frame velocity u (forward), v (left) [m/s].
+        yaw_rate: r [rad/s].
+        thrust_left, thrust_right: applied thruster forces [N] (the lag states).
+    """
+
+    x: float = 0.0
+    y: float = 0.0
+    heading: float = 0.0
+    surge: float = 0.0
+    sway: float = 0.0
+    yaw_rate: float = 0.0
+    thrust_left: float = 0.0
+    thrust_right: float = 0.0
+
+
+class VesselModel:
+    """The 3-DOF model of one vessel; see the module docstring for the equations."""
+
+    def __init__(self, params: VesselParams) -> None:
+        self.params = params
+        p = params
+        self._m11 = p.mass + p.added_mass_surge
+        self._m22 = p.mass + p.added_mass_sway
+        self._m66 = p.izz + p.added_mass_yaw
+        coriolis = 1.0 if p.apply_coriolis else 0.0
+        self._c_surge = coriolis * self._m22  # coefficient of v r in surge
+        self._c_sway = coriolis * self._m11  # coefficient of -u r in sway
+        self._c_munk = coriolis * (p.added_mass_surge - p.added_mass_sway) if p.munk_moment else 0.0
+        self._lag = p.thruster_time_constant
+        self._f_max = p.max_forward_thrust
+        self._f_rev = p.max_reverse_thrust
+        self._arm = p.thruster_lateral_offset
+        self._rates = _rate_function(self)
+
+    def clip_thrust(self, left: float, right: float) -> tuple[float, float]:
+        """Saturate two thrust commands [N] to [-max_reverse, max_forward]; reject NaN."""
+        if not (left == left and right == right):  # NaN check without numpy
+            raise InputError(f"thrust command must be finite, got ({left}, {right})")
+        lo, hi = -self._f_rev, self._f_max
+        return min(max(left, lo), hi), min(max(right, lo), hi)
+
+    def derivative(self, state: VesselState, thrust_cmd: tuple[float, float]) -> VesselState:
+        """Time derivative of ``state`` under the (unsaturated) thruster command [N]."""
+        left, right = self.clip_thrust(*thrust_cmd)
+        return VesselState(*self._rates(*state, left, right))
+
+    def step(self, state: VesselState, thrust_cmd: tuple[float, float], dt: float) -> VesselState:
+        """Advance ``state`` by ``dt`` [s] with RK4, the command held over the step.
+
+        Without a thruster lag the applied thrust equals the saturated command at the end of
+        the step; with a lag it follows the command with the configured time constant.
+        """
+        if not dt > 0.0:
+            raise InputError(f"dt must be > 0, got {dt}")
+        cl, cr = self.clip_thrust(*thrust_cmd)
+        x, y, psi, u, v, r, fl, fr = state
+        if self._lag <= 0.0:
+            fl, fr = cl, cr
+        f = self._rates
+        h = 0.5 * dt
+        a1, b1, c1, d1, e1, g1, p1, q1 = f(x, y, psi, u, v, r, fl, fr, cl, cr)
+        a2, b2, c2, d2, e2, g2, p2, q2 = f(
+            x + h * a1, y + h * b1, psi + h * c1, u + h * d1, v + h * e1, r + h * g1,
+            fl + h * p1, fr + h * q1, cl, cr)
+        a3, b3, c3, d3, e3, g3, p3, q3 = f(
+            x + h * a2, y + h * b2, psi + h * c2, u + h * d2, v + h * e2, r + h * g2,
+            fl + h * p2, fr + h * q2, cl, cr)
+        a4, b4, c4, d4, e4, g4, p4, q4 = f(
+            x + dt * a3, y + dt * b3, psi + dt * c3, u + dt * d3, v + dt * e3, r + dt * g3,
+            fl + dt * p3, fr + dt * q3, cl, cr)
+        w = dt / 6.0
+        return VesselState(
+            x + w * (a1 + 2.0 * (a2 + a3) + a4),
+            y + w * (b1 + 2.0 * (b2 + b3) + b4),
+            psi + w * (c1 + 2.0 * (c2 + c3) + c4),
+            u + w * (d1 + 2.0 * (d2 + d3) + d4),
+            v + w * (e1 + 2.0 * (e2 + e3) + e4),
+            r + w * (g1 + 2.0 * (g2 + g3) + g4),
+            fl + w * (p1 + 2.0 * (p2 + p3) + p4),
+            fr + w * (q1 + 2.0 * (q2 + q3) + q4),
+        )
+
+    # --- analytic helpers -------------------------------------------------------------------
+
+    def steady_surge_speed(self, total_thrust: float) -> float:
+        """Straight-line steady surge speed [m/s] under a total forward thrust [N] (v = r = 0)."""
+        if total_thrust < 0:
+            raise InputError(f"total_thrust must be >= 0 for a forward steady speed, got {total_thrust}")
+        return steady_speed(total_thrust, self.params.surge_linear, self.params.surge_quadratic)
+
+    def thrust_for_speed(self, speed: float) -> float:
+        """Total thrust [N] that holds surge ``speed`` [m/s] on a straight line (damping balance)."""
+        return self.params.surge_drag(speed)
+
+    def yaw_moment_for_rate(self, yaw_rate: float) -> float:
+        """Yaw moment [N m] that holds a steady ``yaw_rate`` [rad/s] at v = 0 (damping balance)."""
+        p = self.params
+        return (p.yaw_linear + p.yaw_quadratic * abs(yaw_rate)) * yaw_rate
+
+    def max_straight_speed(self) -> float:
+        """Steady straight speed [m/s] at full forward thrust on both thrusters."""
+        return self.params.max_straight_speed()
+
+    def allocate(self, surge_force: float, yaw_moment: float) -> tuple[float, float]:
+        """Left/right thrust [N] for a demanded surge force [N] and yaw moment [N m].
+
+        Solves tau = [Fl + Fr, (Fr - Fl) b]; when saturated, the yaw moment has priority: the
+        differential is limited first to what both thrusters can give, then the common part is
+        limited so that neither thruster leaves [-max_reverse, max_forward].
+        """
+        half_range = 0.5 * (self._f_max + self._f_rev)
+        diff = min(max(yaw_moment / (2.0 * self._arm), -half_range), half_range)
+        common = 0.5 * surge_force
+        common = min(max(common, -self._f_rev + abs(diff)), self._f_max - abs(diff))
+        return common - diff, common + diff
+
+
+def _rate_function(model: VesselModel):
+    """The right-hand side as a closure over plain floats (fast locals, no attribute lookups).
+
+    Arguments: the 8 state values and the two saturated commands; returns the 8 derivatives.
+    """
+    p = model.params
+    m11, m22, m66 = model._m11, model._m22, model._m66
+    c_surge, c_sway, c_munk = model._c_surge, model._c_sway, model._c_munk
+    xu, xuu, yv, yvv = p.surge_linear, p.surge_quadratic, p.sway_linear, p.sway_quadratic
+    nr, nrr, arm, lag = p.yaw_linear, p.yaw_quadratic, model._arm, model._lag
+    cos, sin = math.cos, math.sin
+
+    def rates(x, y, psi, u, v, r, fl, fr, cmd_l, cmd_r):
+        if lag > 0.0:
+            dfl = (cmd_l - fl) / lag
+            dfr = (cmd_r - fr) / lag
+        else:
+            fl, fr, dfl, dfr = cmd_l, cmd_r, 0.0, 0.0
+        c, s = cos(psi), sin(psi)
+        u_dot = (fl + fr + c_surge * v * r - (xu + xuu * abs(u)) * u) / m11
+        v_dot = (-c_sway * u * r - (yv + yvv * abs(v)) * v) / m22
+        r_dot = ((fr - fl) * arm + c_munk * u * v - (nr + nrr * abs(r)) * r) / m66
+        return (u * c - v * s, u * s + v * c, r, u_dot, v_dot, r_dot, dfl, dfr)
+
+    return rates
