@@ -1,0 +1,565 @@
+"""The landing mission: a state machine that turns the USV prediction into the MPC's reference.
+
+Modes (:class:`Mode`)::
+
+    SEARCH --marker acquired--> FOLLOW --landing requested--> LANDING --gear on deck--> TOUCHDOWN
+      ^                           ^  |                          |
+      |                           |  +--marker lost-->SEARCH    +--marker unseen > 0.5 s,
+      +------ not acquired -------+-- ABORT (climb to follow height) <-- offset or rangefinder check
+    any mode --predictor/MPC failure--> BRAKE (brake and climb) --after failure_brake_time--> SEARCH
+
+LANDING has three phases (:class:`LandingPhase`): DESCENT from the follow height to the gate
+height, HOLD at the gate height until the touchdown gate opens (horizontal offset now and
+predicted at touchdown small, relative speed small, marker fresh), FINAL descent onto the deck.
+During LANDING and TOUCHDOWN the mission hands the MPC the deck's predicted height and vertical
+speed, which activates the paper's J2 (velocity matching near the deck, eq. of f with h_d = 1.1).
+
+Per control tick the caller passes the time, the UAV state (the MPC's 12-state layout
+``[x, vx, ax, y, vy, ay, z, vz, az, heading, heading_rate, heading_acc]``, world frame ENU), the
+deck forecast over the MPC horizon (:class:`DeckForecast`, from any predictor, or ``None``), the
+time the marker was last seen and the rangefinder reading. The mission returns a
+:class:`MissionOutput`: the reference (N, 12) for the MPC, ``deck_z``/``deck_vz`` or ``None``, the
+mode and the events of the tick. It never imports :mod:`curvitrack.sim`; it runs on a real vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from curvitrack.control.mission_config import MissionConfig, VehicleLimits, check_feasible
+from curvitrack.errors import InputError
+from curvitrack.geometry import angle_difference, unwrap_near
+
+#: indices into the MPC's 12-state layout
+X, VX, AX, Y, VY, AY, Z, VZ, AZ, HEADING, HEADING_RATE, HEADING_ACC = range(12)
+STATE_SIZE = 12
+
+
+class Mode(StrEnum):
+    SEARCH = "search"
+    FOLLOW = "follow"
+    LANDING = "landing"
+    TOUCHDOWN = "touchdown"
+    ABORT = "abort"
+    BRAKE = "brake"
+
+
+class LandingPhase(StrEnum):
+    DESCENT = "descent"
+    HOLD = "hold"
+    FINAL = "final"
+
+
+_FORECAST_FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "heading", "heading_rate")
+
+
+@dataclass(frozen=True)
+class DeckForecast:
+    """The deck centre's predicted motion at the MPC's reference times (world frame ENU, SI units).
+
+    Attributes:
+        t: the times of the reference rows [s], strictly increasing (usually t_now + k dt_p, k
+            = 1..N).
+        x, y: horizontal position [m]; vx, vy: horizontal velocity [m/s] (USV predictor).
+        z, vz: deck surface height [m] and its rate [m/s] (heave predictor).
+        heading [rad], heading_rate [rad/s]: the USV's yaw and yaw rate.
+    """
+
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    z: NDArray[np.float64]
+    vx: NDArray[np.float64]
+    vy: NDArray[np.float64]
+    vz: NDArray[np.float64]
+    heading: NDArray[np.float64]
+    heading_rate: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        n = None
+        for name in _FORECAST_FIELDS:
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.ndim != 1:
+                raise InputError(f"deck forecast {name} must be 1-D, got shape {value.shape}")
+            n = len(value) if n is None else n
+            if len(value) != n:
+                raise InputError(f"deck forecast {name} has {len(value)} samples, t has {n}")
+            bad = np.flatnonzero(~np.isfinite(value))
+            if bad.size:
+                raise InputError(f"deck forecast {name} is not finite at index {int(bad[0])}")
+            object.__setattr__(self, name, value)
+        if n == 0:
+            raise InputError("deck forecast is empty")
+        if n > 1 and not np.all(np.diff(self.t) > 0):
+            bad = int(np.flatnonzero(np.diff(self.t) <= 0)[0]) + 1
+            raise InputError(f"deck forecast t is not strictly increasing at index {bad}")
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def position_at(self, time: float) -> tuple[float, float, float]:
+        """Deck centre (x, y, z) [m] at ``time``: linear inside the forecast, constant velocity
+        outside."""
+        if time <= self.t[0]:
+            dt = time - self.t[0]
+            return (
+                float(self.x[0] + self.vx[0] * dt),
+                float(self.y[0] + self.vy[0] * dt),
+                float(self.z[0] + self.vz[0] * dt),
+            )
+        if time >= self.t[-1]:
+            dt = time - self.t[-1]
+            return (
+                float(self.x[-1] + self.vx[-1] * dt),
+                float(self.y[-1] + self.vy[-1] * dt),
+                float(self.z[-1] + self.vz[-1] * dt),
+            )
+        return (
+            float(np.interp(time, self.t, self.x)),
+            float(np.interp(time, self.t, self.y)),
+            float(np.interp(time, self.t, self.z)),
+        )
+
+
+@dataclass(frozen=True)
+class MissionEvent:
+    """Something the mission did or noticed at time ``t`` [s]; ``kind`` is a short name."""
+
+    t: float
+    kind: str
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class MissionOutput:
+    """What one mission tick hands to the MPC.
+
+    Attributes:
+        reference: (N, 12) desired UAV states at the forecast's times (MPC layout).
+        deck_z, deck_vz: (N,) the UAV state height at which the gear touches the deck (deck surface
+            + gear height) [m] and the deck's vertical speed [m/s]; ``None`` outside landing
+            (J2 off).
+        mode, phase: the mode after this tick and, in LANDING, its phase.
+        events: what happened during this tick.
+    """
+
+    reference: NDArray[np.float64]
+    deck_z: NDArray[np.float64] | None
+    deck_vz: NDArray[np.float64] | None
+    mode: Mode
+    phase: LandingPhase | None
+    events: tuple[MissionEvent, ...]
+
+
+@dataclass
+class LandingAttempt:
+    """One landing attempt: start and end time [s], outcome ``"touchdown"`` / ``"abort"`` /
+    None (running)."""
+
+    start: float
+    end: float | None = None
+    outcome: str | None = None
+    reason: str = ""
+
+
+@dataclass
+class _Estimate:
+    """The tick's view of the deck relative to the UAV."""
+
+    deck_now: tuple[float, float, float] | None
+    offset: float  # horizontal UAV-deck distance now [m] (inf without a forecast)
+    height: float  # gear height above the deck [m]
+    geometric_height: float | None  # the same from odometry and the deck forecast
+
+
+@dataclass
+class LandingMission:
+    """Search, follow, land, abort and retry (see the module docstring).
+
+    Args:
+        config: the mission's numbers.
+        vehicle: what the vehicle can do; the mission is checked against it (InputError if not
+            feasible).
+        horizon_dt: the MPC's prediction step dt_p [s]; horizon_steps: its horizon Mp.
+    """
+
+    config: MissionConfig
+    vehicle: VehicleLimits
+    horizon_dt: float
+    horizon_steps: int
+    mode: Mode = field(default=Mode.SEARCH, init=False)
+    phase: LandingPhase | None = field(default=None, init=False)
+    attempts: list[LandingAttempt] = field(default_factory=list, init=False)
+    events: list[MissionEvent] = field(default_factory=list, init=False)
+
+    def __post_init__(self) -> None:
+        check_feasible(self.config, self.vehicle)
+        if not (math.isfinite(self.horizon_dt) and self.horizon_dt > 0.0):
+            raise InputError(
+                f"horizon_dt must be a positive number of seconds, got {self.horizon_dt}"
+            )
+        if int(self.horizon_steps) != self.horizon_steps or self.horizon_steps < 2:
+            raise InputError(f"horizon_steps must be an integer >= 2, got {self.horizon_steps}")
+        self._tau = self.horizon_dt * np.arange(1, self.horizon_steps + 1)
+        self._landing_requested = False
+        self._scheduled: float | None = None
+        self._t_prev: float | None = None
+        self._mode_since = 0.0
+        self._profile_h = (
+            0.0  # the landing / climb profile's current gear height above the deck [m]
+        )
+        self._last_deck: tuple[float, float, float] | None = None
+        self._brake_from: NDArray[np.float64] | None = None
+        self._search_centre: tuple[float, float] | None = None
+
+    # ----------------------------------------------------------------- requests from the caller
+    def start_landing(self) -> None:
+        """Request a landing now; it starts as soon as the UAV has followed for
+        ``min_follow_time``."""
+        self._landing_requested = True
+
+    def schedule_landing(self, time: float) -> None:
+        """Request a landing at ``time`` [s] (the caller draws it, e.g. at random while
+        following)."""
+        if not math.isfinite(time):
+            raise InputError(f"landing time must be finite, got {time}")
+        self._scheduled = float(time)
+
+    def report_failure(self, t: float, source: str, detail: str = "") -> None:
+        """A predictor or MPC failure at ``t``: log it, brake and climb (mode BRAKE) for a while."""
+        if self.mode is Mode.LANDING:
+            self._end_attempt(t, "abort", f"{source} failure")
+        self._log(t, "failure", f"{source}: {detail}" if detail else source)
+        self._enter(Mode.BRAKE, t)
+
+    def brake_command(self) -> tuple[NDArray[np.float64], float]:
+        """Velocity command (3,) [m/s] and heading rate [rad/s] for a tick without an MPC solution.
+
+        Zero horizontal velocity (the inner loop brakes within its constraints) and a climb at
+        ``climb_speed``: what the MRS tracker's velocity reference takes.
+        """
+        return np.array([0.0, 0.0, self.config.climb_speed]), 0.0
+
+    # ----------------------------------------------------------------- the tick
+    def step(
+        self,
+        t: float,
+        uav_state: ArrayLike,
+        forecast: DeckForecast | None,
+        marker_seen_at: float | None,
+        rangefinder_height: float | None = None,
+    ) -> MissionOutput:
+        """Advance the state machine to time ``t`` [s] and build the MPC's reference.
+
+        Args:
+            t: time [s], not decreasing between ticks.
+            uav_state: (12,) UAV state in the MPC layout (world frame).
+            forecast: the deck's predicted motion at the reference times (N = horizon_steps), or
+                ``None`` when no predictor output exists.
+            marker_seen_at: time [s] of the latest marker measurement, ``None`` if never seen.
+            rangefinder_height: distance from the landing gear down to the surface below [m],
+                or None.
+        """
+        state = self._check_inputs(t, uav_state, forecast, marker_seen_at, rangefinder_height)
+        first_event = len(self.events)
+        dt = 0.0 if self._t_prev is None else t - self._t_prev
+        self._t_prev = t
+        if self._scheduled is not None and t >= self._scheduled:
+            self._scheduled = None
+            self.start_landing()
+        age = math.inf if marker_seen_at is None else t - marker_seen_at
+        estimate = self._estimate(t, state, forecast, rangefinder_height)
+        if estimate.deck_now is not None:
+            self._last_deck = estimate.deck_now
+        self._transition(t, dt, state, forecast, age, estimate, rangefinder_height)
+        reference, deck_z, deck_vz = self._reference(t, state, forecast, estimate)
+        return MissionOutput(
+            reference, deck_z, deck_vz, self.mode, self.phase, tuple(self.events[first_event:])
+        )
+
+    # ----------------------------------------------------------------- transitions
+    def _transition(self, t, dt, state, forecast, age, estimate, rangefinder_height) -> None:
+        c = self.config
+        acquired = forecast is not None and age <= c.acquire_max_age
+        lost = forecast is None or age > c.abort_timeout
+        if self.mode is Mode.BRAKE:
+            if t - self._mode_since >= c.failure_brake_time:
+                self._enter(Mode.SEARCH, t)
+        if self.mode is Mode.SEARCH:
+            if acquired:
+                self._log(t, "acquired")
+                self._enter(Mode.FOLLOW, t)
+        elif self.mode is Mode.FOLLOW:
+            if lost:
+                self._log(t, "lost", f"marker unseen for {age:.2f} s")
+                self._enter(Mode.SEARCH, t)
+            elif (
+                self._landing_requested
+                and len(self.attempts) < c.max_attempts
+                and t - self._mode_since >= c.min_follow_time
+            ):
+                self.attempts.append(LandingAttempt(start=t))
+                self._log(t, "landing_started", f"attempt {len(self.attempts)}")
+                self._profile_h = min(estimate.height, c.follow_height)
+                self._enter(Mode.LANDING, t)
+                self.phase = LandingPhase.DESCENT
+        elif self.mode is Mode.LANDING:
+            self._landing(t, dt, state, forecast, age, estimate, rangefinder_height)
+        elif self.mode is Mode.ABORT:
+            self._profile_h = min(c.follow_height, self._profile_h + c.climb_speed * dt)
+            if estimate.height >= c.follow_height - c.height_tolerance:
+                self._log(t, "climb_complete")
+                self._enter(Mode.FOLLOW if acquired else Mode.SEARCH, t)
+
+    def _landing(self, t, dt, state, forecast, age, estimate, rangefinder_height) -> None:
+        c = self.config
+        if forecast is None or age > c.abort_timeout:
+            self._abort(t, estimate, f"marker unseen for more than {c.abort_timeout} s")
+            return
+        if self.phase is LandingPhase.DESCENT:
+            self._profile_h = max(c.gate_height, self._profile_h - c.descent_speed * dt)
+            if self._profile_h <= c.gate_height:
+                self.phase = LandingPhase.HOLD
+        if self.phase is LandingPhase.HOLD:
+            reason = self.gate_refusal(t, state, forecast, age, estimate)
+            if reason is None:
+                self._log(t, "gate_open")
+                self.phase = LandingPhase.FINAL
+            return
+        if self.phase is LandingPhase.FINAL:
+            self._profile_h = max(-c.touchdown_press, self._profile_h - c.final_descent_speed * dt)
+            if estimate.offset > c.final_abort_offset:
+                self._abort(
+                    t, estimate, f"offset {estimate.offset:.2f} m above {c.final_abort_offset} m"
+                )
+            elif (
+                rangefinder_height is not None
+                and estimate.geometric_height is not None
+                and abs(rangefinder_height - estimate.geometric_height) > c.rangefinder_tolerance
+            ):
+                self._abort(t, estimate, "rangefinder does not see the deck")
+            elif estimate.height <= c.success_height and estimate.offset <= c.success_radius:
+                self._end_attempt(t, "touchdown", f"offset {estimate.offset:.2f} m")
+                self._landing_requested = False
+                self._log(t, "touchdown", f"offset {estimate.offset:.2f} m")
+                self._enter(Mode.TOUCHDOWN, t)
+
+    def gate_refusal(
+        self,
+        t: float,
+        state: NDArray[np.float64],
+        forecast: DeckForecast,
+        age: float,
+        estimate: _Estimate,
+    ) -> str | None:
+        """Why the touchdown gate stays shut now, or ``None`` when the final descent may start.
+
+        Checks the marker's age, that the UAV waits at the gate height, the horizontal offset now,
+        the relative speed, and the offset predicted at touchdown: the UAV extrapolated at constant
+        velocity against the deck forecast, ``gate_height / final_descent_speed`` seconds ahead.
+        """
+        c = self.config
+        if age > c.gate_marker_age:
+            return f"marker {age:.2f} s old"
+        if estimate.height > c.gate_height + c.height_tolerance:
+            return f"height {estimate.height:.2f} m above the gate"
+        if estimate.offset > c.gate_offset:
+            return f"offset {estimate.offset:.2f} m"
+        rel_vx = state[VX] - float(np.interp(t, forecast.t, forecast.vx))
+        rel_vy = state[VY] - float(np.interp(t, forecast.t, forecast.vy))
+        if math.hypot(rel_vx, rel_vy) > c.gate_relative_speed:
+            return f"relative speed {math.hypot(rel_vx, rel_vy):.2f} m/s"
+        ahead = (estimate.height + c.touchdown_press) / c.final_descent_speed
+        deck_x, deck_y, _ = forecast.position_at(t + ahead)
+        predicted = math.hypot(
+            state[X] + state[VX] * ahead - deck_x, state[Y] + state[VY] * ahead - deck_y
+        )
+        if predicted > c.gate_offset:
+            return f"predicted offset at touchdown {predicted:.2f} m"
+        return None
+
+    def _abort(self, t: float, estimate: _Estimate, reason: str) -> None:
+        self._end_attempt(t, "abort", reason)
+        self._log(t, "abort", reason)
+        self._profile_h = estimate.height
+        self._enter(Mode.ABORT, t)
+        if len(self.attempts) >= self.config.max_attempts and self._landing_requested:
+            self._landing_requested = False
+            self._log(t, "attempts_exhausted", f"{len(self.attempts)} attempts")
+
+    def _end_attempt(self, t: float, outcome: str, reason: str) -> None:
+        attempt = self.attempts[-1]
+        attempt.end, attempt.outcome, attempt.reason = t, outcome, reason
+
+    def _enter(self, mode: Mode, t: float) -> None:
+        self.mode, self._mode_since = mode, t
+        self.phase = None
+        self._brake_from = None
+        if mode is Mode.SEARCH:
+            self._search_centre = None
+
+    def _log(self, t: float, kind: str, detail: str = "") -> None:
+        self.events.append(MissionEvent(t, kind, detail))
+
+    # ----------------------------------------------------------------- estimates
+    def _estimate(self, t, state, forecast, rangefinder_height) -> _Estimate:
+        gear_z = state[Z] - self.config.gear_height
+        if forecast is None:
+            deck_z = 0.0 if self._last_deck is None else self._last_deck[2]
+            height = rangefinder_height if rangefinder_height is not None else gear_z - deck_z
+            return _Estimate(None, math.inf, height, None)
+        deck = forecast.position_at(t)
+        geometric = gear_z - deck[2]
+        height = rangefinder_height if rangefinder_height is not None else geometric
+        return _Estimate(
+            deck, math.hypot(state[X] - deck[0], state[Y] - deck[1]), height, geometric
+        )
+
+    # ----------------------------------------------------------------- references
+    def _reference(self, t, state, forecast, estimate):
+        c = self.config
+        tau = self._tau
+        if self.mode is Mode.BRAKE or (forecast is None and self.mode is not Mode.SEARCH):
+            return self._brake_reference(t, state), None, None
+        if self.mode is Mode.SEARCH:
+            return self._search_reference(t, state, forecast), None, None
+        if self.mode is Mode.FOLLOW:
+            return (
+                self._track(
+                    forecast, state, np.full_like(tau, c.follow_height), np.zeros_like(tau)
+                ),
+                None,
+                None,
+            )
+        if self.mode is Mode.ABORT:
+            h = np.minimum(c.follow_height, self._profile_h + c.climb_speed * tau)
+            dh = np.where(h < c.follow_height, c.climb_speed, 0.0)
+            return self._track(forecast, state, h, dh), None, None
+        if self.mode is Mode.TOUCHDOWN:
+            h = np.full_like(tau, -c.touchdown_press)
+            dh = np.zeros_like(tau)
+        elif self.phase is LandingPhase.FINAL:
+            h = np.maximum(-c.touchdown_press, self._profile_h - c.final_descent_speed * tau)
+            dh = np.where(h > -c.touchdown_press, -c.final_descent_speed, 0.0)
+        else:
+            h = np.maximum(c.gate_height, self._profile_h - c.descent_speed * tau)
+            dh = np.where(h > c.gate_height, -c.descent_speed, 0.0)
+        return self._track(forecast, state, h, dh), forecast.z + c.gear_height, forecast.vz.copy()
+
+    def _track(self, forecast: DeckForecast, state, h, dh) -> NDArray[np.float64]:
+        """Follow the deck with the gear ``h`` [m] above it, rising at ``dh`` [m/s] relative to
+        it."""
+        ref = np.zeros((len(forecast), STATE_SIZE))
+        ref[:, X], ref[:, VX] = forecast.x, forecast.vx
+        ref[:, Y], ref[:, VY] = forecast.y, forecast.vy
+        if len(forecast) > 1:
+            ref[:, AX] = np.gradient(forecast.vx, forecast.t)
+            ref[:, AY] = np.gradient(forecast.vy, forecast.t)
+        ref[:, Z] = forecast.z + self.config.gear_height + h
+        ref[:, VZ] = forecast.vz + dh
+        ref[:, HEADING] = self._continuous_heading(forecast.heading, state[HEADING])
+        ref[:, HEADING_RATE] = forecast.heading_rate
+        return ref
+
+    @staticmethod
+    def _continuous_heading(
+        heading: NDArray[np.float64], uav_heading: float
+    ) -> NDArray[np.float64]:
+        """The heading sequence without 2 pi jumps, its first value within pi of the UAV's
+        heading."""
+        steps = np.asarray(angle_difference(heading[1:], heading[:-1]), dtype=float)
+        start = unwrap_near(float(heading[0]), float(uav_heading))
+        return start + np.concatenate(([0.0], np.cumsum(steps)))
+
+    def _search_reference(self, t, state, forecast) -> NDArray[np.float64]:
+        """An Archimedean spiral at the search height around the predicted (or last known) deck."""
+        c = self.config
+        tau = self._tau
+        if forecast is not None:
+            centre_x, centre_y, deck_z = forecast.x, forecast.y, forecast.z
+            heading = self._continuous_heading(forecast.heading, state[HEADING])
+        else:
+            if self._search_centre is None:
+                self._search_centre = (
+                    (state[X], state[Y]) if self._last_deck is None else self._last_deck[:2]
+                )
+            centre_x = np.full_like(tau, self._search_centre[0])
+            centre_y = np.full_like(tau, self._search_centre[1])
+            deck_z = np.full_like(tau, 0.0 if self._last_deck is None else self._last_deck[2])
+            heading = np.full_like(tau, state[HEADING])
+        # r = sqrt(2 v b s) and theta = r / b give the speed v along the spiral (b = pitch / 2 pi).
+        b = c.search_spiral_pitch / (2.0 * math.pi)
+        period = c.search_max_radius**2 / (2.0 * c.search_speed * b)
+        s = np.mod(t - self._mode_since + tau, period)
+        r = np.sqrt(2.0 * c.search_speed * b * s)
+        theta = r / b
+        ref = np.zeros((len(tau), STATE_SIZE))
+        ref[:, X] = centre_x + r * np.cos(theta)
+        ref[:, Y] = centre_y + r * np.sin(theta)
+        ref[:, VX] = np.gradient(ref[:, X], tau)
+        ref[:, VY] = np.gradient(ref[:, Y], tau)
+        ref[:, Z] = deck_z + c.gear_height + c.search_height
+        ref[:, HEADING] = heading
+        return ref
+
+    def _brake_reference(self, t, state) -> NDArray[np.float64]:
+        """Brake at the vehicle's horizontal acceleration bound along a straight line and climb."""
+        c = self.config
+        if self._brake_from is None:
+            self._brake_from = state.copy()
+            self._brake_t0 = t
+        start = self._brake_from
+        s = t - self._brake_t0 + self._tau
+        speed = math.hypot(start[VX], start[VY])
+        decel = self.vehicle.max_horizontal_acceleration
+        ref = np.zeros((len(s), STATE_SIZE))
+        if speed > 0.0:
+            ux, uy = start[VX] / speed, start[VY] / speed
+            s_stop = np.minimum(s, speed / decel)
+            travelled = speed * s_stop - 0.5 * decel * s_stop**2
+            v = speed - decel * s_stop
+            ref[:, X], ref[:, Y] = start[X] + ux * travelled, start[Y] + uy * travelled
+            ref[:, VX], ref[:, VY] = ux * v, uy * v
+        else:
+            ref[:, X], ref[:, Y] = start[X], start[Y]
+        deck_z = 0.0 if self._last_deck is None else self._last_deck[2]
+        target = max(start[Z], deck_z + c.gear_height + c.follow_height)
+        ref[:, Z] = np.minimum(target, start[Z] + c.climb_speed * s)
+        ref[:, VZ] = np.where(ref[:, Z] < target, c.climb_speed, 0.0)
+        ref[:, HEADING] = start[HEADING]
+        return ref
+
+    # ----------------------------------------------------------------- input checks
+    def _check_inputs(self, t, uav_state, forecast, marker_seen_at, rangefinder_height):
+        if not math.isfinite(t):
+            raise InputError(f"mission time t must be finite, got {t}")
+        if self._t_prev is not None and t < self._t_prev:
+            raise InputError(f"mission time went backwards: t = {t} after {self._t_prev}")
+        state = np.asarray(uav_state, dtype=float)
+        if state.shape != (STATE_SIZE,):
+            raise InputError(f"uav_state must have shape ({STATE_SIZE},), got {state.shape}")
+        bad = np.flatnonzero(~np.isfinite(state))
+        if bad.size:
+            raise InputError(f"uav_state is not finite at index {int(bad[0])}")
+        if forecast is not None and len(forecast) != self.horizon_steps:
+            raise InputError(
+                f"deck forecast has {len(forecast)} samples, the MPC horizon {self.horizon_steps}"
+            )
+        if marker_seen_at is not None and not (
+            math.isfinite(marker_seen_at) and marker_seen_at <= t + 1e-9
+        ):
+            raise InputError(
+                f"marker_seen_at must be a finite time not after t = {t}, got {marker_seen_at}"
+            )
+        if rangefinder_height is not None and not (
+            math.isfinite(rangefinder_height) and rangefinder_height >= 0
+        ):
+            raise InputError(
+                f"rangefinder_height must be finite and >= 0, got {rangefinder_height}"
+            )
+        return state
