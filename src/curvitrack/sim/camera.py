@@ -1,0 +1,193 @@
+"""A downward-looking pinhole camera on a UAV, and a camera that follows the deck with a lag.
+
+Frames: world ENU; UAV body x forward, y left, z up. The camera looks along the body's -z axis
+(straight down when the UAV is level); the image's wide side lies along body x or y
+(:attr:`CameraConfig.wide_axis`). A world point p seen from a camera at c with body rotation R_wb
+has body coordinates d = R_wb^T (p - c) and depth -d_z; it is inside the image when
+|d_forward| / depth <= tan(fov_forward / 2) and |d_lateral| / depth <= tan(fov_lateral / 2)
+(pinhole projection), and detectable when also |d| <= max_range.
+
+All functions are vectorised: positions are (3,) or (N, 3); orientations are a yaw [rad] (scalar or
+(N,)) for a level camera, or a rotation matrix R_wb (3, 3) or (N, 3, 3) for a tilted UAV.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from curvitrack.errors import InputError
+from curvitrack.geometry import body_to_world_xy, world_to_body_xy, wrap_to_pi
+from curvitrack.sim.sensor_config import CameraConfig, FollowerCameraConfig
+from curvitrack.sim.trajectory import VesselTrajectory
+
+
+def _finite(name: str, values: ArrayLike) -> NDArray[np.float64]:
+    array = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(array)):
+        bad = np.argwhere(~np.isfinite(array))[0]
+        raise InputError(f"{name} is not finite at index {tuple(int(i) for i in bad)}")
+    return array
+
+
+def _points(name: str, values: ArrayLike) -> NDArray[np.float64]:
+    array = _finite(name, values)
+    if array.shape[-1:] != (3,) or array.ndim > 2:
+        raise InputError(f"{name} must have shape (3,) or (N, 3), got {array.shape}")
+    return array
+
+
+@dataclass(frozen=True)
+class CameraPose:
+    """Camera (UAV) pose(s) in the world frame.
+
+    Attributes:
+        position: (3,) or (N, 3) [m], ENU.
+        yaw: heading of the UAV body [rad], scalar or (N,); used when ``rotation`` is None.
+        rotation: optional R_wb (3, 3) or (N, 3, 3) of a tilted UAV body.
+    """
+
+    position: NDArray[np.float64]
+    yaw: NDArray[np.float64] | float = 0.0
+    rotation: NDArray[np.float64] | None = None
+
+    @property
+    def orientation(self) -> NDArray[np.float64] | float:
+        return self.yaw if self.rotation is None else self.rotation
+
+
+def to_body_frame(
+    camera_position: ArrayLike, orientation: ArrayLike, point_world: ArrayLike
+) -> NDArray[np.float64]:
+    """Body-frame vectors d = R_wb^T (p - c) [m] camera -> points, shaped like the input."""
+    c = _points("camera_position", camera_position)
+    p = _points("point_world", point_world)
+    rotation = _finite("camera orientation", orientation)
+    delta = p - c
+    if rotation.ndim >= 2:
+        if rotation.shape[-2:] != (3, 3):
+            raise InputError(f"camera rotation must be (3, 3) or (N, 3, 3), got {rotation.shape}")
+        return np.einsum("...ji,...j->...i", rotation, delta)
+    bx, by = world_to_body_xy(rotation, delta[..., 0], delta[..., 1])
+    return np.stack(np.broadcast_arrays(bx, by, delta[..., 2]), axis=-1)
+
+
+class PinholeCamera:
+    """Field-of-view and range test of a downward-looking pinhole camera (module docstring)."""
+
+    def __init__(self, config: CameraConfig | None = None) -> None:
+        self.config = config or CameraConfig()
+        wide = math.tan(math.radians(self.config.fov_wide_deg) / 2.0)
+        narrow = math.tan(math.radians(self.config.fov_narrow_deg) / 2.0)
+        forward_is_wide = self.config.wide_axis == "forward"
+        self._tan_forward = wide if forward_is_wide else narrow
+        self._tan_lateral = narrow if forward_is_wide else wide
+
+    def in_image(self, body_vectors: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether body-frame vectors (..., 3) project inside the image, in front of the camera."""
+        depth = -body_vectors[..., 2]
+        return (
+            (depth > 0.0)
+            & (np.abs(body_vectors[..., 0]) <= self._tan_forward * depth)
+            & (np.abs(body_vectors[..., 1]) <= self._tan_lateral * depth)
+        )
+
+    def visible(
+        self, camera_position: ArrayLike, orientation: ArrayLike, point_world: ArrayLike
+    ) -> bool | NDArray[np.bool_]:
+        """Whether world point(s) are in the image and within ``max_range`` (bool or (N,) bools)."""
+        d = to_body_frame(camera_position, orientation, point_world)
+        seen = self.in_image(d) & (np.linalg.norm(d, axis=-1) <= self.config.max_range)
+        return bool(seen) if seen.ndim == 0 else seen
+
+    def marker_visible(
+        self, camera: CameraPose, marker_position: ArrayLike, marker_heading: ArrayLike
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+        """Visibility and range [m] of square marker(s) lying flat on the deck.
+
+        The centre must be in the image and within range; with ``require_corners`` all four
+        corners (marker_size, rotated by the deck heading; deck tilt neglected, it moves a corner
+        of a 0.5 m tag by < 2.5 cm at 5 deg) must be in the image too.
+
+        Returns:
+            ``(visible, range)`` as (N,) arrays (N = 1 for single inputs).
+        """
+        centre = np.atleast_2d(_points("marker_position", marker_position))
+        heading = np.atleast_1d(_finite("marker_heading", marker_heading))
+        d = np.atleast_2d(to_body_frame(camera.position, camera.orientation, centre))
+        distance = np.linalg.norm(d, axis=-1)
+        seen = self.in_image(d) & (distance <= self.config.max_range)
+        if self.config.require_corners:
+            half = self.config.marker_size / 2.0
+            for sx, sy in ((1, 1), (1, -1), (-1, -1), (-1, 1)):
+                ox, oy = body_to_world_xy(heading, sx * half, sy * half)
+                corner = centre + np.stack(np.broadcast_arrays(ox, oy, 0.0 * ox), axis=-1)
+                seen &= self.in_image(
+                    np.atleast_2d(to_body_frame(camera.position, camera.orientation, corner))
+                )
+        return seen, distance
+
+
+class FollowerCamera:
+    """A level UAV camera that follows the deck without the closed loop (``simulate`` command).
+
+    Continuous model, horizontal: the camera velocity v_c lags the deck velocity v_d,
+    dv_c/dt = (v_d - v_c) / tau_v, and a position correction pulls the camera over the deck,
+    dp_c/dt = v_c + (p_d - p_c) / tau_p. On a straight line at constant speed the camera stays
+    above the deck; in a turn v_c lags, and in a tight fast turn the deck leaves the view. The
+    camera height is the deck z lagged by tau_p plus ``height_above_deck``; the yaw lags the
+    deck heading (unwrapped, it turns the short way) by tau_yaw. Each first-order lag is
+    discretised exactly per (possibly uneven) step with gain 1 - exp(-dt / tau); the position
+    first moves by dt v_c, then is corrected. The camera starts above the deck at its velocity.
+    """
+
+    def __init__(self, config: FollowerCameraConfig | None = None) -> None:
+        self.config = config or FollowerCameraConfig()
+
+    def track(self, truth: VesselTrajectory) -> CameraPose:
+        """Camera poses at the truth's sample times: position (N, 3) [m], yaw (N,) [rad]."""
+        t = _finite("truth.t", truth.t)
+        if len(t) == 0:
+            raise InputError("truth trajectory is empty")
+        if len(t) > 1 and not np.all(np.diff(t) > 0):
+            raise InputError("truth.t must strictly increase")
+        c = self.config
+        dt = np.diff(t)
+        gain_v = (1.0 - np.exp(-dt / c.velocity_time_constant)).tolist()
+        gain_p = (1.0 - np.exp(-dt / c.position_time_constant)).tolist()
+        columns = [
+            _finite(f"truth.{name}", getattr(truth, name)).tolist()
+            for name in ("x", "y", "vx", "vy")
+        ]
+        x, y, vx, vy = columns
+        cx, cy, cvx, cvy = x[0], y[0], vx[0], vy[0]
+        out_x, out_y = [cx], [cy]
+        for k in range(1, len(t)):
+            cvx += gain_v[k - 1] * (vx[k] - cvx)
+            cvy += gain_v[k - 1] * (vy[k] - cvy)
+            cx += dt[k - 1] * cvx
+            cy += dt[k - 1] * cvy
+            cx += gain_p[k - 1] * (x[k] - cx)
+            cy += gain_p[k - 1] * (y[k] - cy)
+            out_x.append(cx)
+            out_y.append(cy)
+        z = _first_order_lag(_finite("truth.z", truth.z), np.asarray(gain_p))
+        heading = np.unwrap(_finite("truth.heading", truth.heading))
+        yaw = _first_order_lag(heading, 1.0 - np.exp(-dt / c.yaw_time_constant))
+        position = np.column_stack([out_x, out_y, z + c.height_above_deck])
+        return CameraPose(position=position, yaw=np.asarray(wrap_to_pi(yaw)))
+
+
+def _first_order_lag(
+    values: NDArray[np.float64], gains: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """c_0 = v_0, c_k = c_{k-1} + g_k (v_k - c_{k-1}) (python floats: 10x faster)."""
+    state = float(values[0])
+    out = [state]
+    for gain, value in zip(gains.tolist(), values[1:].tolist(), strict=True):
+        state += gain * (value - state)
+        out.append(state)
+    return np.asarray(out)

@@ -1,0 +1,412 @@
+"""Simulated sensors of the deck: AprilTag and UVDAR pose, GNSS position, IMU (docs/sensors.md).
+
+Two entry points share one implementation of noise and visibility:
+
+- batch: :func:`simulate_sensors` samples each sensor at its rate over a
+  :class:`~curvitrack.sim.trajectory.VesselTrajectory` (truth linearly interpolated) and returns
+  one log per sensor;
+- per measurement (closed loop): ``AprilTagSensor(config, rng).measure(t, deck, camera)`` returns
+  one :class:`PoseMeasurement` or None; it calls the same vectorised ``measure_many`` with one row.
+
+Models (all numbers in :mod:`curvitrack.sim.sensor_config`):
+- pose sensors: visible when the marker passes :meth:`PinholeCamera.marker_visible`, then detected
+  with ``detection_probability``; position noise per axis N(0, sigma(d)^2) and heading noise
+  N(0, sigma_h(d)^2) with sigma(d) = a + b d^2 (d camera-to-marker distance [m]); with probability
+  ``heading_outlier_probability`` the heading error is replaced by +-U(min, max) (planar pose
+  ambiguity). The measured z is the deck's heave plus noise.
+- GNSS: deck-centre position plus independent Gaussian noise (horizontal / vertical sigma).
+- IMU: roll, pitch, heading, their rates, and linear acceleration (gravity removed) in the level
+  vessel frame, each plus Gaussian noise. Rates and accelerations of the truth are central
+  differences of its angles and world velocities (numpy.gradient).
+- every sensor: t_received = t + latency.
+
+Seeds: each sensor draws from its own numpy Generator, seeded by (seed, CRC32 of its name), so
+adding or removing a sensor never changes another sensor's noise.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Iterable
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from curvitrack.errors import InputError
+from curvitrack.geometry import world_to_body_xy, wrap_to_pi
+from curvitrack.io.poselog import PoseLog
+from curvitrack.io.sensor_logs import SENSOR_COLUMNS, SensorLog
+from curvitrack.sim.camera import CameraPose, FollowerCamera, PinholeCamera
+from curvitrack.sim.sensor_config import (
+    AprilTagConfig,
+    GnssConfig,
+    ImuConfig,
+    PoseSensorConfig,
+    SensorSuiteConfig,
+    UvdarConfig,
+)
+from curvitrack.sim.trajectory import VesselTrajectory
+
+#: the sensors :func:`simulate_sensors` knows, in their default order.
+SENSOR_NAMES: tuple[str, ...] = tuple(SENSOR_COLUMNS)
+
+
+@dataclass
+class DeckState:
+    """Deck-centre state(s) in the world frame; every field a float or an (N,) array.
+
+    Attributes:
+        x, y, z: position [m] (z = heave); roll, pitch, heading: ZYX Euler angles [rad];
+        roll_rate, pitch_rate, heading_rate: their time derivatives [rad/s];
+        ax, ay, az: world-frame linear acceleration [m/s^2].
+    Only the pose fields matter to the pose sensors and the GNSS; the rest default to 0.
+    """
+
+    x: NDArray[np.float64] | float
+    y: NDArray[np.float64] | float
+    z: NDArray[np.float64] | float
+    heading: NDArray[np.float64] | float
+    roll: NDArray[np.float64] | float = 0.0
+    pitch: NDArray[np.float64] | float = 0.0
+    roll_rate: NDArray[np.float64] | float = 0.0
+    pitch_rate: NDArray[np.float64] | float = 0.0
+    heading_rate: NDArray[np.float64] | float = 0.0
+    ax: NDArray[np.float64] | float = 0.0
+    ay: NDArray[np.float64] | float = 0.0
+    az: NDArray[np.float64] | float = 0.0
+
+    def as_arrays(self, n: int) -> DeckState:
+        """The state with every field an (n,) float array; non-finite values are an InputError."""
+        values = {}
+        for f in fields(self):
+            array = np.broadcast_to(np.asarray(getattr(self, f.name), dtype=float), (n,)).copy()
+            if not np.all(np.isfinite(array)):
+                raise InputError(
+                    f"deck state {f.name} is not finite at index "
+                    f"{int(np.flatnonzero(~np.isfinite(array))[0])}"
+                )
+            values[f.name] = array
+        return DeckState(**values)
+
+    def position(self) -> NDArray[np.float64]:
+        return np.stack(np.broadcast_arrays(self.x, self.y, self.z), axis=-1)
+
+
+@dataclass(frozen=True)
+class PoseMeasurement:
+    """One pose-sensor measurement: pose [m, rad] at time t [s], arriving at t_received [s]."""
+
+    t: float
+    t_received: float
+    x: float
+    y: float
+    z: float
+    heading: float
+    range: float
+
+
+def sensor_rng(seed: int, name: str) -> np.random.Generator:
+    """The Generator of sensor ``name`` for run ``seed`` (independent of the other sensors)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
+    return np.random.default_rng([int(seed), zlib.crc32(name.encode())])
+
+
+def _times(name: str, t: ArrayLike) -> NDArray[np.float64]:
+    times = np.atleast_1d(np.asarray(t, dtype=float))
+    if times.ndim != 1 or not np.all(np.isfinite(times)):
+        raise InputError(f"{name} measurement times must be a finite 1-D array")
+    if len(times) > 1 and not np.all(np.diff(times) > 0):
+        raise InputError(f"{name} measurement times must strictly increase")
+    return times
+
+
+def _range_sigma(a: float, b: float, distance: NDArray[np.float64]) -> NDArray[np.float64]:
+    """sigma(d) = a + b d^2 [unit of a]."""
+    return a + b * distance**2
+
+
+class PoseSensor:
+    """A camera-based deck pose sensor (AprilTag, UVDAR); see the module docstring for the model."""
+
+    name = "pose"
+
+    def __init__(self, config: PoseSensorConfig, rng: np.random.Generator) -> None:
+        self.config = config
+        self.rng = rng
+        self.camera = PinholeCamera(config.camera)
+
+    def measure_many(self, t: ArrayLike, deck: DeckState, camera: CameraPose) -> PoseLog:
+        """Measurements at times ``t`` (N,) of deck states and camera poses given per time.
+
+        Returns the detected rows only, as a pose log with extras ``t_received`` and ``range``.
+        """
+        times = _times(self.name, t)
+        n = len(times)
+        deck = deck.as_arrays(n)
+        seen, distance = self.camera.marker_visible(camera, deck.position(), deck.heading)
+        if seen.shape != (n,):
+            raise InputError(f"camera poses give {seen.shape[0]} rows, expected {n}")
+        c = self.config
+        rng = self.rng
+        detected = seen & (rng.random(n) < c.detection_probability)
+        position_noise = (
+            rng.standard_normal((n, 3))
+            * _range_sigma(c.position_sigma_a, c.position_sigma_b, distance)[:, None]
+        )
+        heading_noise = rng.standard_normal(n) * _range_sigma(
+            c.heading_sigma_a, c.heading_sigma_b, distance
+        )
+        outlier = rng.random(n) < c.heading_outlier_probability
+        magnitude = rng.uniform(c.heading_outlier_min, c.heading_outlier_max, n)
+        sign = np.where(rng.random(n) < 0.5, -1.0, 1.0)
+        heading_noise = np.where(outlier, sign * magnitude, heading_noise)
+        keep = np.flatnonzero(detected)
+        return PoseLog(
+            t=times[keep],
+            x=deck.x[keep] + position_noise[keep, 0],
+            y=deck.y[keep] + position_noise[keep, 1],
+            z=deck.z[keep] + position_noise[keep, 2],
+            heading=deck.heading[keep] + heading_noise[keep],
+            extras={"t_received": times[keep] + c.latency, "range": distance[keep]},
+        )
+
+    def measure(self, t: float, deck: DeckState, camera: CameraPose) -> PoseMeasurement | None:
+        """One measurement at time ``t`` [s]; None when the marker is not seen."""
+        log = self.measure_many([t], deck, camera)
+        if len(log) == 0:
+            return None
+        return PoseMeasurement(
+            t=float(log.t[0]),
+            t_received=float(log.extras["t_received"][0]),
+            x=float(log.x[0]),
+            y=float(log.y[0]),
+            z=float(log.z[0]),
+            heading=float(log.heading[0]),
+            range=float(log.extras["range"][0]),
+        )
+
+
+class AprilTagSensor(PoseSensor):
+    """AprilTag deck pose from the UAV's downward camera (defaults: :class:`AprilTagConfig`)."""
+
+    name = "apriltag"
+
+    def __init__(
+        self, config: AprilTagConfig | None = None, rng: np.random.Generator | None = None
+    ) -> None:
+        super().__init__(config or AprilTagConfig(), rng or np.random.default_rng())
+
+
+class UvdarSensor(PoseSensor):
+    """UVDAR deck pose (defaults: :class:`UvdarConfig`)."""
+
+    name = "uvdar"
+
+    def __init__(
+        self, config: UvdarConfig | None = None, rng: np.random.Generator | None = None
+    ) -> None:
+        super().__init__(config or UvdarConfig(), rng or np.random.default_rng())
+
+
+class GnssSensor:
+    """GNSS position of the deck centre, communicated with latency."""
+
+    name = "gnss"
+
+    def __init__(
+        self, config: GnssConfig | None = None, rng: np.random.Generator | None = None
+    ) -> None:
+        self.config = config or GnssConfig()
+        self.rng = rng or np.random.default_rng()
+
+    def measure_many(self, t: ArrayLike, deck: DeckState) -> SensorLog:
+        """One fix per time in ``t`` (N,): ``t,x,y,z,t_received``."""
+        times = _times(self.name, t)
+        n = len(times)
+        deck = deck.as_arrays(n)
+        c = self.config
+        noise = self.rng.standard_normal((n, 3)) * np.array(
+            [c.sigma_horizontal, c.sigma_horizontal, c.sigma_vertical]
+        )
+        return SensorLog(
+            self.name,
+            {
+                "t": times,
+                "x": deck.x + noise[:, 0],
+                "y": deck.y + noise[:, 1],
+                "z": deck.z + noise[:, 2],
+                "t_received": times + c.latency,
+            },
+        )
+
+    def measure(self, t: float, deck: DeckState) -> dict[str, float]:
+        """One fix at time ``t`` [s] as column name -> value."""
+        log = self.measure_many([t], deck)
+        return {name: float(values[0]) for name, values in log.columns.items()}
+
+
+class ImuSensor:
+    """Vessel IMU/AHRS: attitude, angular rates, level-frame linear acceleration, with latency."""
+
+    name = "imu"
+
+    def __init__(
+        self, config: ImuConfig | None = None, rng: np.random.Generator | None = None
+    ) -> None:
+        self.config = config or ImuConfig()
+        self.rng = rng or np.random.default_rng()
+
+    def measure_many(self, t: ArrayLike, deck: DeckState) -> SensorLog:
+        """One sample per time in ``t`` (N,), columns of ``imu.csv`` (docs/sensors.md)."""
+        times = _times(self.name, t)
+        n = len(times)
+        deck = deck.as_arrays(n)
+        c = self.config
+        normal = self.rng.standard_normal((n, 9))
+        forward, left = world_to_body_xy(deck.heading, deck.ax, deck.ay)
+        return SensorLog(
+            self.name,
+            {
+                "t": times,
+                "roll": deck.roll + c.sigma_roll_pitch * normal[:, 0],
+                "pitch": deck.pitch + c.sigma_roll_pitch * normal[:, 1],
+                "heading": np.asarray(wrap_to_pi(deck.heading + c.sigma_heading * normal[:, 2])),
+                "roll_rate": deck.roll_rate + c.sigma_rate * normal[:, 3],
+                "pitch_rate": deck.pitch_rate + c.sigma_rate * normal[:, 4],
+                "heading_rate": deck.heading_rate + c.sigma_rate * normal[:, 5],
+                "ax": forward + c.sigma_acceleration * normal[:, 6],
+                "ay": left + c.sigma_acceleration * normal[:, 7],
+                "az": deck.az + c.sigma_acceleration * normal[:, 8],
+                "t_received": times + c.latency,
+            },
+        )
+
+    def measure(self, t: float, deck: DeckState) -> dict[str, float]:
+        """One sample at time ``t`` [s] as column name -> value."""
+        log = self.measure_many([t], deck)
+        return {name: float(values[0]) for name, values in log.columns.items()}
+
+
+class TruthSampler:
+    """Deck states and camera poses of a truth trajectory at arbitrary times (linear interpolation).
+
+    Angles are unwrapped before interpolation and wrapped after; rates and accelerations are
+    central differences of the truth (numpy.gradient; zero for a single sample).
+    """
+
+    def __init__(self, truth: VesselTrajectory, camera: CameraPose) -> None:
+        t = np.asarray(truth.t, dtype=float)
+        if len(t) == 0:
+            raise InputError("truth trajectory is empty")
+        if not np.all(np.isfinite(t)) or (len(t) > 1 and not np.all(np.diff(t) > 0)):
+            raise InputError("truth.t must be finite and strictly increasing")
+        position = np.asarray(camera.position, dtype=float)
+        if position.shape != (len(t), 3):
+            raise InputError(
+                f"camera track must have one pose per truth sample: position shape "
+                f"{position.shape}, expected ({len(t)}, 3)"
+            )
+
+        def derivative(values: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.gradient(values, t) if len(t) > 1 else np.zeros_like(values)
+
+        heading = np.unwrap(np.asarray(truth.heading, dtype=float))
+        self.t = t
+        self._deck = {
+            "x": truth.x,
+            "y": truth.y,
+            "z": truth.z,
+            "heading": heading,
+            "roll": truth.roll,
+            "pitch": truth.pitch,
+            "roll_rate": derivative(np.asarray(truth.roll, dtype=float)),
+            "pitch_rate": derivative(np.asarray(truth.pitch, dtype=float)),
+            "heading_rate": truth.heading_rate,
+            "ax": derivative(np.asarray(truth.vx, dtype=float)),
+            "ay": derivative(np.asarray(truth.vy, dtype=float)),
+            "az": derivative(np.asarray(truth.vz, dtype=float)),
+        }
+        for name, values in self._deck.items():
+            if not np.all(np.isfinite(values)):
+                raise InputError(
+                    f"truth {name} is not finite at sample "
+                    f"{int(np.flatnonzero(~np.isfinite(values))[0])}"
+                )
+        self._camera_position = position
+        self._camera_yaw = np.unwrap(np.broadcast_to(np.asarray(camera.yaw, dtype=float), t.shape))
+
+    def sample_times(self, rate: float) -> NDArray[np.float64]:
+        """Times t0 + k / rate [s] within the truth's time span."""
+        count = int(np.floor((self.t[-1] - self.t[0]) * rate + 1e-9)) + 1
+        return self.t[0] + np.arange(count) / rate
+
+    def deck(self, times: NDArray[np.float64]) -> DeckState:
+        values = {name: np.interp(times, self.t, column) for name, column in self._deck.items()}
+        values["heading"] = np.asarray(wrap_to_pi(values["heading"]))
+        return DeckState(**values)
+
+    def camera(self, times: NDArray[np.float64]) -> CameraPose:
+        position = np.column_stack(
+            [np.interp(times, self.t, self._camera_position[:, i]) for i in range(3)]
+        )
+        return CameraPose(
+            position=position,
+            yaw=np.asarray(wrap_to_pi(np.interp(times, self.t, self._camera_yaw))),
+        )
+
+
+def simulate_sensors(
+    truth: VesselTrajectory,
+    *,
+    names: Iterable[str] = SENSOR_NAMES,
+    camera: FollowerCamera | CameraPose | None = None,
+    seed: int,
+    config: SensorSuiteConfig | None = None,
+) -> dict[str, PoseLog | SensorLog]:
+    """Simulate the named sensors over a truth trajectory.
+
+    Args:
+        truth: vessel ground truth (world ENU).
+        names: any of ``apriltag``, ``uvdar``, ``gnss``, ``imu``.
+        camera: the UAV camera for the pose sensors: a :class:`FollowerCamera` (default, built from
+            ``config.follower``) or a :class:`CameraPose` track with one pose per truth sample.
+        seed: run seed; each sensor's noise depends only on (seed, sensor name).
+        config: sensor configs (default :class:`SensorSuiteConfig`).
+
+    Returns:
+        name -> log: :class:`PoseLog` for the pose sensors (detected measurements only, extras
+        ``t_received``, ``range``), :class:`SensorLog` for ``gnss`` and ``imu``.
+
+    Raises:
+        InputError: unknown sensor name (the message lists the valid ones), bad seed, bad truth.
+    """
+    wanted = list(dict.fromkeys(names if not isinstance(names, str) else [names]))
+    unknown = [name for name in wanted if name not in SENSOR_NAMES]
+    if unknown:
+        raise InputError(
+            f"unknown sensor name(s) {', '.join(map(repr, unknown))}; "
+            f"valid names: {', '.join(SENSOR_NAMES)}"
+        )
+    config = config or SensorSuiteConfig()
+    rngs = {name: sensor_rng(seed, name) for name in wanted}
+    if camera is None:
+        camera = FollowerCamera(config.follower)
+    track = camera.track(truth) if isinstance(camera, FollowerCamera) else camera
+    sampler = TruthSampler(truth, track)
+    classes = {
+        "apriltag": AprilTagSensor,
+        "uvdar": UvdarSensor,
+        "gnss": GnssSensor,
+        "imu": ImuSensor,
+    }
+    logs: dict[str, PoseLog | SensorLog] = {}
+    for name in wanted:
+        sensor = classes[name](getattr(config, name), rngs[name])
+        times = sampler.sample_times(sensor.config.rate)
+        if isinstance(sensor, PoseSensor):
+            logs[name] = sensor.measure_many(times, sampler.deck(times), sampler.camera(times))
+        else:
+            logs[name] = sensor.measure_many(times, sampler.deck(times))
+    return logs
