@@ -21,10 +21,10 @@ from __future__ import annotations
 import bisect
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from pydantic import Field
 
 from curvitrack.configbase import Config
@@ -39,16 +39,21 @@ class ScenarioGeometry(Config):
     spacing: float = Field(default=0.25, gt=0, description="distance between path points [m]")
     figure8_radius: float = Field(default=10.0, gt=0, description="figure-8 turn radius R [m]")
     figure8_centre_offset: float = Field(
-        default=20.0, gt=0, description="figure-8 distance from the crossing to each circle centre d [m] (> R)"
+        default=20.0,
+        gt=0,
+        description="figure-8 distance from the crossing to each circle centre d [m] (> R)",
     )
-    triangle_radius: float = Field(default=10.0, gt=0, description="triangle corner turn radius [m]")
+    triangle_radius: float = Field(
+        default=10.0, gt=0, description="triangle corner turn radius [m]"
+    )
     lawnmower_leg: float = Field(default=60.0, gt=0, description="lawnmower sweep leg length [m]")
-    lawnmower_radius: float = Field(default=10.0, gt=0, description="lawnmower U-turn radius [m] (leg spacing 2 R)")
+    lawnmower_radius: float = Field(
+        default=10.0, gt=0, description="lawnmower U-turn radius [m] (leg spacing 2 R)"
+    )
     lawnmower_legs: int = Field(default=4, ge=2, description="number of sweep legs (even, >= 2)")
 
 
-@dataclass(frozen=True)
-class PathLocation:
+class PathLocation(NamedTuple):
     """Where a point lies relative to a path.
 
     Attributes:
@@ -74,7 +79,13 @@ class Path:
     """
 
     def __init__(
-        self, x: ArrayLike, y: ArrayLike, heading: ArrayLike, curvature: ArrayLike, closed: bool, name: str = "path",
+        self,
+        x: ArrayLike,
+        y: ArrayLike,
+        heading: ArrayLike,
+        curvature: ArrayLike,
+        closed: bool,
+        name: str = "path",
     ) -> None:
         self.x = np.asarray(x, dtype=float)
         self.y = np.asarray(y, dtype=float)
@@ -84,14 +95,20 @@ class Path:
         self.name = name
         n = len(self.x)
         if n < 2 or any(len(a) != n for a in (self.y, self.heading, self.curvature)):
-            raise InputError("path needs >= 2 points with x, y, heading and curvature of equal length")
+            raise InputError(
+                "path needs >= 2 points with x, y, heading and curvature of equal length"
+            )
         if not all(np.all(np.isfinite(a)) for a in (self.x, self.y, self.heading, self.curvature)):
             raise InputError("path points, headings and curvatures must be finite")
         steps = np.hypot(np.diff(self.x), np.diff(self.y))
         if np.any(steps <= 0.0):
-            raise InputError(f"path has repeated points at index {int(np.flatnonzero(steps <= 0)[0]) + 1}")
+            raise InputError(
+                f"path has repeated points at index {int(np.flatnonzero(steps <= 0)[0]) + 1}"
+            )
         self.s = np.concatenate(([0.0], np.cumsum(steps)))
         self.length = float(self.s[-1])
+        #: heading gained over one lap [rad] (2 pi for a counter-clockwise loop, 0 for a figure-8)
+        self.turn_per_lap = float(self.heading[-1] - self.heading[0])
         # plain lists for the per-step lookups (numpy scalar access is slow in a loop)
         self._x, self._y, self._s = self.x.tolist(), self.y.tolist(), self.s.tolist()
         self._h, self._k = self.heading.tolist(), self.curvature.tolist()
@@ -100,7 +117,7 @@ class Path:
         return len(self.x)
 
     def sample(self, s: float) -> tuple[float, float, float, float]:
-        """(x, y, heading, curvature) at arc length ``s`` [m]; wraps on closed paths, clamps on open."""
+        """(x, y, heading, curvature) at arc length ``s`` [m]; wraps if closed, clamps if open."""
         s = s % self.length if self.closed else min(max(s, 0.0), self.length)
         i = min(bisect.bisect_right(self._s, s) - 1, len(self._s) - 2)
         f = (s - self._s[i]) / (self._s[i + 1] - self._s[i])
@@ -170,7 +187,9 @@ class _Turtle:
         cx, cy = x0 - side * radius * math.sin(h0), y0 + side * radius * math.cos(h0)
         for j in range(1, n + 1):
             h = h0 + angle * j / n
-            self._add(cx + side * radius * math.sin(h), cy - side * radius * math.cos(h), h, side / radius)
+            self._add(
+                cx + side * radius * math.sin(h), cy - side * radius * math.cos(h), h, side / radius
+            )
 
     def _add(self, x: float, y: float, heading: float, curvature: float) -> None:
         self.xs.append(x)
@@ -191,7 +210,9 @@ def figure8(radius: float, centre_offset: float, spacing: float) -> Path:
     crosses, turns right around the west circle. Each turn sweeps pi + 2 asin(R/d).
     """
     if not centre_offset > radius:
-        raise InputError(f"figure8: centre_offset ({centre_offset} m) must exceed radius ({radius} m)")
+        raise InputError(
+            f"figure8: centre_offset ({centre_offset} m) must exceed radius ({radius} m)"
+        )
     alpha = math.asin(radius / centre_offset)
     leg = math.sqrt(centre_offset**2 - radius**2)
     turtle = _Turtle(0.0, 0.0, -alpha, spacing)
@@ -230,7 +251,9 @@ def lawnmower(leg_length: float, turn_radius: float, legs: int, spacing: float) 
     return turtle.path(closed=True, name="lawnmower")
 
 
-def waypoints_path(points: ArrayLike, turn_radius: float, *, closed: bool = False, spacing: float = 0.25) -> Path:
+def waypoints_path(
+    points: ArrayLike, turn_radius: float, *, closed: bool = False, spacing: float = 0.25
+) -> Path:
     """A path through ``points`` ((N, 2) world xy [m]): straight legs with circular fillets of
     ``turn_radius`` [m] at the corners (the path cuts each corner, it does not pass through it).
 
@@ -247,7 +270,10 @@ def waypoints_path(points: ArrayLike, turn_radius: float, *, closed: bool = Fals
     if len(pts) < 2 + int(closed):
         raise InputError(f"waypoints: need at least {2 + int(closed)} points, got {len(pts)}")
     if not np.all(np.isfinite(pts)):
-        raise InputError(f"waypoints: point {int(np.flatnonzero(~np.all(np.isfinite(pts), axis=1))[0])} is not finite")
+        raise InputError(
+            f"waypoints: point {int(np.flatnonzero(~np.all(np.isfinite(pts), axis=1))[0])} "
+            "is not finite"
+        )
     if not (math.isfinite(turn_radius) and turn_radius > 0):
         raise InputError(f"waypoints: turn_radius must be > 0 and finite, got {turn_radius}")
     ring = np.vstack([pts, pts[:1]]) if closed else pts
@@ -264,13 +290,17 @@ def waypoints_path(points: ArrayLike, turn_radius: float, *, closed: bool = Fals
     for j in corner_ids:
         turns[j] = float(angle_difference(headings[j], headings[j - 1]))
         if abs(abs(turns[j]) - math.pi) < 1e-9:
-            raise InputError(f"waypoints: the path reverses at point {j % len(pts)}; a 180 deg corner cannot be rounded")
+            raise InputError(
+                f"waypoints: the path reverses at point {j % len(pts)}; "
+                "a 180 deg corner cannot be rounded"
+            )
     cut = turn_radius * np.tan(0.5 * np.abs(turns))  # tangent length of each fillet
     for j in range(m):
         need = cut[j] + cut[(j + 1) % m] * (closed or j + 1 < m)
         if need > lengths[j] + 1e-9:
             raise InputError(
-                f"waypoints: leg {j} (point {j} to {(j + 1) % len(pts)}, {lengths[j]:.2f} m) is too short "
+                f"waypoints: leg {j} (point {j} to {(j + 1) % len(pts)}, {lengths[j]:.2f} m) "
+                "is too short "
                 f"for turns of radius {turn_radius} m (needs {need:.2f} m)"
             )
     start = ring[0] + cut[0] * legs[0] / lengths[0]
@@ -287,7 +317,9 @@ def waypoints_path(points: ArrayLike, turn_radius: float, *, closed: bool = Fals
 SCENARIOS: dict[str, Callable[[ScenarioGeometry], Path]] = {
     "figure8": lambda g: figure8(g.figure8_radius, g.figure8_centre_offset, g.spacing),
     "triangle": lambda g: triangle(g.triangle_radius, g.spacing),
-    "lawnmower": lambda g: lawnmower(g.lawnmower_leg, g.lawnmower_radius, g.lawnmower_legs, g.spacing),
+    "lawnmower": lambda g: lawnmower(
+        g.lawnmower_leg, g.lawnmower_radius, g.lawnmower_legs, g.spacing
+    ),
 }
 
 
@@ -296,4 +328,3 @@ def scenario_path(name: str, geometry: ScenarioGeometry | None = None) -> Path:
     if name not in SCENARIOS:
         raise InputError(f"unknown scenario {name!r}; valid scenarios: {', '.join(SCENARIOS)}")
     return SCENARIOS[name](geometry or ScenarioGeometry())
-

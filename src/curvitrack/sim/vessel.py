@@ -102,14 +102,41 @@ class VesselModel:
         h = 0.5 * dt
         a1, b1, c1, d1, e1, g1, p1, q1 = f(x, y, psi, u, v, r, fl, fr, cl, cr)
         a2, b2, c2, d2, e2, g2, p2, q2 = f(
-            x + h * a1, y + h * b1, psi + h * c1, u + h * d1, v + h * e1, r + h * g1,
-            fl + h * p1, fr + h * q1, cl, cr)
+            x + h * a1,
+            y + h * b1,
+            psi + h * c1,
+            u + h * d1,
+            v + h * e1,
+            r + h * g1,
+            fl + h * p1,
+            fr + h * q1,
+            cl,
+            cr,
+        )
         a3, b3, c3, d3, e3, g3, p3, q3 = f(
-            x + h * a2, y + h * b2, psi + h * c2, u + h * d2, v + h * e2, r + h * g2,
-            fl + h * p2, fr + h * q2, cl, cr)
+            x + h * a2,
+            y + h * b2,
+            psi + h * c2,
+            u + h * d2,
+            v + h * e2,
+            r + h * g2,
+            fl + h * p2,
+            fr + h * q2,
+            cl,
+            cr,
+        )
         a4, b4, c4, d4, e4, g4, p4, q4 = f(
-            x + dt * a3, y + dt * b3, psi + dt * c3, u + dt * d3, v + dt * e3, r + dt * g3,
-            fl + dt * p3, fr + dt * q3, cl, cr)
+            x + dt * a3,
+            y + dt * b3,
+            psi + dt * c3,
+            u + dt * d3,
+            v + dt * e3,
+            r + dt * g3,
+            fl + dt * p3,
+            fr + dt * q3,
+            cl,
+            cr,
+        )
         w = dt / 6.0
         return VesselState(
             x + w * (a1 + 2.0 * (a2 + a3) + a4),
@@ -127,11 +154,13 @@ class VesselModel:
     def steady_surge_speed(self, total_thrust: float) -> float:
         """Straight-line steady surge speed [m/s] under a total forward thrust [N] (v = r = 0)."""
         if total_thrust < 0:
-            raise InputError(f"total_thrust must be >= 0 for a forward steady speed, got {total_thrust}")
+            raise InputError(
+                f"total_thrust must be >= 0 for a forward steady speed, got {total_thrust}"
+            )
         return steady_speed(total_thrust, self.params.surge_linear, self.params.surge_quadratic)
 
     def thrust_for_speed(self, speed: float) -> float:
-        """Total thrust [N] that holds surge ``speed`` [m/s] on a straight line (damping balance)."""
+        """Total thrust [N] holding surge ``speed`` [m/s] on a straight line (damping balance)."""
         return self.params.surge_drag(speed)
 
     def yaw_moment_for_rate(self, yaw_rate: float) -> float:

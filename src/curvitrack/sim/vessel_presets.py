@@ -61,12 +61,20 @@ class VesselParams(Config):
         gt=0, description="lateral distance of each thruster from the centreline [m]"
     )
     max_forward_thrust: float = Field(gt=0, description="max forward force of one thruster [N]")
-    max_reverse_thrust: float = Field(gt=0, description="max reverse force of one thruster (magnitude) [N]")
+    max_reverse_thrust: float = Field(
+        gt=0, description="max reverse force of one thruster (magnitude) [N]"
+    )
     thruster_time_constant: float = Field(
         ge=0, description="first-order lag of the applied thrust behind the command [s]; 0 = none"
     )
-    deck_length: float = Field(default=2.0, gt=0, description="landing deck length along body x [m] (paper: 2 m x 2 m)")
-    deck_width: float = Field(default=2.0, gt=0, description="landing deck width along body y [m]; marker at the deck centre = body origin")
+    deck_length: float = Field(
+        default=2.0, gt=0, description="landing deck length along body x [m] (paper: 2 m x 2 m)"
+    )
+    deck_width: float = Field(
+        default=2.0,
+        gt=0,
+        description="landing deck width along body y [m]; marker at the deck centre = body origin",
+    )
 
     def max_straight_speed(self) -> float:
         """Steady surge speed [m/s] at full forward thrust on both thrusters, straight ahead.
@@ -99,12 +107,20 @@ _VRX_WAMV_HULL = dict(
     thruster_time_constant=0.0,  # VRX thrust plugin applies the command without lag
 )
 _VRX_NEW_DAMPING = dict(
-    surge_linear=100.0, surge_quadratic=150.0, sway_linear=100.0, sway_quadratic=100.0,
-    yaw_linear=800.0, yaw_quadratic=800.0,
+    surge_linear=100.0,
+    surge_quadratic=150.0,
+    sway_linear=100.0,
+    sway_quadratic=100.0,
+    yaw_linear=800.0,
+    yaw_quadratic=800.0,
 )
 _VRX_GAZEBO11_DAMPING = dict(
-    surge_linear=51.3, surge_quadratic=72.4, sway_linear=40.0, sway_quadratic=0.0,
-    yaw_linear=400.0, yaw_quadratic=0.0,
+    surge_linear=51.3,
+    surge_quadratic=72.4,
+    sway_linear=40.0,
+    sway_quadratic=0.0,
+    yaw_linear=400.0,
+    yaw_quadratic=0.0,
 )
 
 # Otter (Fossen, PythonVehicleSimulator otter.py): hull 55 kg + payload 25 kg; radius of gyration in
@@ -150,11 +166,12 @@ VESSEL_PRESETS: dict[str, VesselParams] = {
         thruster_time_constant=1.0,  # otter.py: propeller time constant T_n = 1 s (on shaft speed)
     ),
     # A WAM-V hull with the current VRX damping needs 100 u + 150 u^2 = 4250 N to hold 5 m/s, so two
-    # thrusters of 2.5 kN (VRX's forward/reverse ratio 2.5 kept) reach 5.45 m/s straight and keep
-    # 750 N for the surge loss in turns; a 2 m x 2 m deck fits the 2.4 m beam.
+    # thrusters of 2.7 kN (VRX's forward/reverse ratio 2.5 kept) reach 5.68 m/s straight: 5.1 m/s
+    # after the 10 % turning margin of the runs, with 1150 N left at 5 m/s for the surge loss and
+    # the differential thrust of turns; a 2 m x 2 m deck fits the 2.4 m beam.
     "fast": VesselParams(
         name="fast",
-        **{**_VRX_WAMV_HULL, "max_forward_thrust": 2500.0, "max_reverse_thrust": 1000.0},
+        **{**_VRX_WAMV_HULL, "max_forward_thrust": 2700.0, "max_reverse_thrust": 1080.0},
         **_VRX_NEW_DAMPING,
         apply_coriolis=True,
     ),

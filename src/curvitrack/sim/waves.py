@@ -39,17 +39,36 @@ from curvitrack.errors import InputError
 class WaveConfig(Config):
     """Wave-field settings (VRX ``ocean_waves`` plugin names in brackets)."""
 
-    period: float = Field(default=5.0, gt=0, description="peak period [s] (<period>; VRX worlds: 5 s)")
+    period: float = Field(
+        default=5.0, gt=0, description="peak period [s] (<period>; VRX worlds: 5 s)"
+    )
     gain: float = Field(
-        default=0.1, ge=0,
+        default=0.1,
+        ge=0,
         description="amplitude gain [-] (<gain>; VRX task worlds 0.1, ocean.world 0.6)",
     )
-    scale: float = Field(default=1.5, gt=1, description="frequency ratio between components [-] (<scale>; VRX worlds 1.5)")
-    components: int = Field(default=3, ge=1, le=9, description="number of components (<number>; VRX 3)")
-    angle: float = Field(default=0.4, description="direction step between components [rad] (<angle>; VRX default 0.4)")
-    direction: float = Field(default=0.0, description="mean propagation direction, CCW from +x (east) [rad] (VRX <direction> 1 0)")
-    tau: float = Field(default=2.0, gt=0, description="exponential ramp-in time constant [s] (<tau>; VRX 2 s)")
-    phillips_alpha: float = Field(default=0.0081, gt=0, description="Pierson-Moskowitz (Phillips) constant alpha [-]")
+    scale: float = Field(
+        default=1.5,
+        gt=1,
+        description="frequency ratio between components [-] (<scale>; VRX worlds 1.5)",
+    )
+    components: int = Field(
+        default=3, ge=1, le=9, description="number of components (<number>; VRX 3)"
+    )
+    angle: float = Field(
+        default=0.4,
+        description="direction step between components [rad] (<angle>; VRX default 0.4)",
+    )
+    direction: float = Field(
+        default=0.0,
+        description="mean propagation direction, CCW from +x (east) [rad] (VRX <direction> 1 0)",
+    )
+    tau: float = Field(
+        default=2.0, gt=0, description="exponential ramp-in time constant [s] (<tau>; VRX 2 s)"
+    )
+    phillips_alpha: float = Field(
+        default=0.0081, gt=0, description="Pierson-Moskowitz (Phillips) constant alpha [-]"
+    )
     gravity: float = Field(default=9.81, gt=0, description="gravitational acceleration g [m/s^2]")
 
 
@@ -65,20 +84,27 @@ class SeaState:
 #: amplitudes 0.053, 0.273, 0.179 m times the gain.
 SEA_STATES: dict[str, SeaState] = {
     "calm": SeaState(WaveConfig(gain=0.0), "flat water: no waves (gain 0)"),
-    "vrx-task": SeaState(WaveConfig(gain=0.1), "VRX task worlds: period 5 s, gain 0.1 (deck heave +-5 cm)"),
-    "moderate": SeaState(
-        WaveConfig(gain=0.3), "between the VRX task and ocean worlds: period 5 s, gain 0.3 (our choice)"
+    "vrx-task": SeaState(
+        WaveConfig(gain=0.1), "VRX task worlds: period 5 s, gain 0.1 (deck heave +-5 cm)"
     ),
-    "rough": SeaState(WaveConfig(gain=0.6), "VRX ocean.world: period 5 s, gain 0.6 (deck heave +-30 cm)"),
+    "moderate": SeaState(
+        WaveConfig(gain=0.3),
+        "between the VRX task and ocean worlds: period 5 s, gain 0.3 (our choice)",
+    ),
+    "rough": SeaState(
+        WaveConfig(gain=0.6), "VRX ocean.world: period 5 s, gain 0.6 (deck heave +-30 cm)"
+    ),
 }
 
 
 def sea_state(name: str) -> WaveConfig:
-    """The wave config of sea state ``name``; :class:`InputError` listing the valid names otherwise."""
+    """The wave config of sea state ``name``; :class:`InputError` listing the valid names."""
     try:
         return SEA_STATES[name].config
     except (KeyError, TypeError):
-        raise InputError(f"unknown sea state {name!r}; valid sea states: {', '.join(SEA_STATES)}") from None
+        raise InputError(
+            f"unknown sea state {name!r}; valid sea states: {', '.join(SEA_STATES)}"
+        ) from None
 
 
 def pierson_moskowitz(omega: ArrayLike, omega_peak: float, alpha: float, gravity: float):
@@ -116,7 +142,8 @@ class WaveField:
         self.omega = omega_p * c.scale**n
         self.wavenumber = self.omega**2 / c.gravity
         self.amplitude = c.gain * np.sqrt(
-            2.0 * pierson_moskowitz(self.omega, omega_p, c.phillips_alpha, c.gravity)
+            2.0
+            * pierson_moskowitz(self.omega, omega_p, c.phillips_alpha, c.gravity)
             * _bin_widths(omega_p, c.scale, c.components)
         )
         heading = c.direction + n * c.angle
@@ -124,15 +151,22 @@ class WaveField:
         self.ky = self.wavenumber * np.sin(heading)
         self.phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, c.components)
 
-    def elevation(self, t: ArrayLike, x: ArrayLike = 0.0, y: ArrayLike = 0.0) -> NDArray[np.float64]:
+    def elevation(
+        self, t: ArrayLike, x: ArrayLike = 0.0, y: ArrayLike = 0.0
+    ) -> NDArray[np.float64]:
         """Surface elevation eta [m] at world points (x, y) [m] and times t [s] (broadcast)."""
         t = np.asarray(t, dtype=float)
         theta = self._theta(t, x, y)
         return _ramp(t, self.config.tau) * np.sum(self.amplitude * np.cos(theta), axis=-1)
 
     def deck_motion(
-        self, t: ArrayLike, x: ArrayLike, y: ArrayLike, heading: ArrayLike,
-        vx: ArrayLike = 0.0, vy: ArrayLike = 0.0,
+        self,
+        t: ArrayLike,
+        x: ArrayLike,
+        y: ArrayLike,
+        heading: ArrayLike,
+        vx: ArrayLike = 0.0,
+        vy: ArrayLike = 0.0,
     ) -> DeckMotion:
         """Deck heave, heave rate, roll and pitch along a hull track (vectorised over time).
 
@@ -142,14 +176,18 @@ class WaveField:
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         shape = t.shape
-        x, y, heading, vx, vy = (np.broadcast_to(np.asarray(a, dtype=float), shape) for a in (x, y, heading, vx, vy))
+        x, y, heading, vx, vy = (
+            np.broadcast_to(np.asarray(a, dtype=float), shape) for a in (x, y, heading, vx, vy)
+        )
         if not all(np.all(np.isfinite(a)) for a in (t, x, y, heading, vx, vy)):
             raise InputError("deck_motion: t, x, y, heading, vx and vy must be finite")
         theta = self._theta(t, x, y)
         a = self.amplitude
         cos_t, sin_t = np.cos(theta), np.sin(theta)
         ramp = _ramp(t, self.config.tau)
-        ramp_rate = np.where(t > 0.0, np.exp(-np.maximum(t, 0.0) / self.config.tau) / self.config.tau, 0.0)
+        ramp_rate = np.where(
+            t > 0.0, np.exp(-np.maximum(t, 0.0) / self.config.tau) / self.config.tau, 0.0
+        )
         eta = np.sum(a * cos_t, axis=-1)
         # gradient of the (un-ramped) surface and its partial time derivative
         deta_dx = -np.sum(a * self.kx * sin_t, axis=-1)

@@ -1,0 +1,157 @@
+"""Path following for the simulated vessel: lookahead LOS guidance, speed and yaw control,
+thrust allocation.
+
+Per control update (Fossen 2021, ch. 12.4, lookahead-based LOS steering)::
+
+    chi_d   = gamma_p - atan(e / Delta)            desired course (e: cross-track, left +)
+    psi_d   = chi_d (- beta)                        optional: sideslip beta = atan2(v, u)
+    r_d     = U kappa(s + U t_lead) + k_psi (psi_d - psi)         (clipped to +-max_yaw_rate)
+    N       = damping(r_d) + m66 k_r (r_d - r)                    yaw moment [N m]
+    X       = damping_surge(U_d) + m11 (k_u e_U + integral k_i e_U dt)   surge force [N]
+
+with Delta = max(lookahead_min, lookahead_time U), U the speed over ground, e_U = U_d - U, and
+m11, m66 the surge mass and yaw inertia including added mass. (X, N) go to the thrusters by
+:meth:`~curvitrack.sim.vessel.VesselModel.allocate`, which keeps the yaw moment when saturated.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import Field
+
+from curvitrack.configbase import Config
+from curvitrack.errors import InputError
+from curvitrack.sim.paths import Path, PathLocation
+from curvitrack.sim.vessel import VesselModel, VesselState
+
+
+class GuidanceConfig(Config):
+    """Gains of the path-following autopilot (tuned on the scenario paths, docs/simulator.md)."""
+
+    lookahead_min: float = Field(
+        default=5.0, gt=0, description="minimum LOS lookahead distance Delta [m]"
+    )
+    lookahead_time: float = Field(
+        default=2.5, ge=0, description="LOS lookahead per speed [s] (Delta = time * U)"
+    )
+    curvature_lead_time: float = Field(
+        default=0.6,
+        ge=0,
+        description="read the path curvature this far ahead for the yaw-rate feed-forward [s]",
+    )
+    heading_gain: float = Field(
+        default=1.2, gt=0, description="heading error to yaw-rate demand k_psi [1/s]"
+    )
+    yaw_rate_gain: float = Field(default=4.0, gt=0, description="yaw-rate loop bandwidth k_r [1/s]")
+    max_yaw_rate: float = Field(
+        default=1.0, gt=0, description="limit of the yaw-rate demand [rad/s]"
+    )
+    speed_gain: float = Field(
+        default=1.0, gt=0, description="speed loop proportional gain k_u [1/s]"
+    )
+    speed_integral_gain: float = Field(
+        default=0.3, ge=0, description="speed loop integral gain k_i [1/s^2]"
+    )
+    compensate_sideslip: bool = Field(
+        default=False,
+        description="steer the course, not the heading (psi_d = chi_d - beta); off by default: "
+        "with the slow sway of the WAM-V sets (m / Yv ~ 2 s) feeding beta back made the heading "
+        "oscillate "
+        "after each triangle corner, and LOS removes the drift's cross-track offset anyway",
+    )
+
+
+class LosGuidance:
+    """Turns a path and a speed into thruster commands for one vessel.
+
+    Args:
+        model: the vessel model (its parameters give the feed-forward and the allocation).
+        path: the path to follow.
+        speed: commanded speed over ground [m/s], > 0.
+        config: gains.
+        start_index: path segment to start the projection search from (a hint that keeps the
+            vessel on its own branch where the path crosses itself). The vessel's heading must
+            start within pi of the path heading there; it is then compared with the path
+            heading without wrapping (both are continuous).
+    """
+
+    def __init__(
+        self,
+        model: VesselModel,
+        path: Path,
+        speed: float,
+        config: GuidanceConfig | None = None,
+        start_index: int | None = 0,
+    ) -> None:
+        if not (math.isfinite(speed) and speed > 0.0):
+            raise InputError(f"speed must be > 0 and finite, got {speed}")
+        self.model = model
+        self.path = path
+        self.speed = float(speed)
+        self.config = config or GuidanceConfig()
+        p = model.params
+        self._m11 = p.mass + p.added_mass_surge
+        self._m66 = p.izz + p.added_mass_yaw
+        self._hint = start_index
+        self._lap_offset = 0.0  # heading added per completed lap of a closed path [rad]
+        self._surge_feed_forward = model.thrust_for_speed(self.speed)  # straight-line balance [N]
+        self._speed_integral = 0.0  # integral of the speed error times k_i [m/s^2 * s]
+        self.location: PathLocation | None = None
+
+    @property
+    def cross_track(self) -> float:
+        """Cross-track error of the last update [m], positive left of the path (0 before any)."""
+        return self.location.cross_track if self.location else 0.0
+
+    def command(self, state: VesselState, dt: float) -> tuple[float, float]:
+        """Left/right thrust commands [N] for ``state``; ``dt`` [s] is the time since the last call
+        (integrates the speed loop)."""
+        c = self.config
+        loc = self.path.locate(state.x, state.y, self._hint)
+        self._count_laps(loc.index)
+        self._hint = loc.index
+        self.location = loc
+        u, v, r = state.surge, state.sway, state.yaw_rate
+        ground_speed = math.hypot(u, v)
+        # course and heading demand
+        lookahead = max(c.lookahead_min, c.lookahead_time * ground_speed)
+        course = loc.heading + self._lap_offset - math.atan(loc.cross_track / lookahead)
+        beta = math.atan2(v, u) if c.compensate_sideslip and u > 0.0 else 0.0
+        heading_error = course - beta - state.heading
+        kappa = self.path.sample(loc.s + ground_speed * c.curvature_lead_time)[3]
+        r_d = ground_speed * kappa + c.heading_gain * heading_error
+        r_d = min(max(r_d, -c.max_yaw_rate), c.max_yaw_rate)
+        yaw_moment = self.model.yaw_moment_for_rate(r_d) + self._m66 * c.yaw_rate_gain * (r_d - r)
+        # speed over ground, PI with feed-forward from the straight-line damping balance
+        speed_error = self.speed - ground_speed
+        surge_force = self._surge_feed_forward + self._m11 * (
+            c.speed_gain * speed_error + self._speed_integral
+        )
+        left, right = self.model.allocate(surge_force, yaw_moment)
+        # integrate only while the thrusters are not saturated in the direction of the error
+        saturated = self._saturated(left, right, speed_error)
+        if not saturated:
+            self._speed_integral += c.speed_integral_gain * speed_error * dt
+        return left, right
+
+    def _count_laps(self, index: int) -> None:
+        """Keep the desired heading continuous across the closing point of a closed path.
+
+        The path heading is continuous along one lap and the vessel's heading is continuous in
+        time (both start equal), so their difference needs no wrapping as long as the lap count
+        follows the index jumping from the last segment to the first (or back).
+        """
+        if self._hint is None or not self.path.closed:
+            return
+        half = len(self.path) // 2
+        if index < self._hint - half:
+            self._lap_offset += self.path.turn_per_lap
+        elif index > self._hint + half:
+            self._lap_offset -= self.path.turn_per_lap
+
+    def _saturated(self, left: float, right: float, speed_error: float) -> bool:
+        p = self.model.params
+        if speed_error > 0.0:
+            return max(left, right) >= p.max_forward_thrust
+        return min(left, right) <= -p.max_reverse_thrust

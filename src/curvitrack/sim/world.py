@@ -1,0 +1,304 @@
+"""One vessel run: the vessel model, its path-following autopilot and the waves, stepped in time.
+
+:class:`VesselSimulator` advances one vessel by one step at a time (for a closed loop that runs
+the vessel at its own rate); :func:`simulate_vessel` runs a named scenario to a
+:class:`~curvitrack.sim.trajectory.VesselTrajectory`. The horizontal motion comes from the
+3-DOF model (:mod:`curvitrack.sim.vessel`); the waves add only the deck's vertical motion
+(:mod:`curvitrack.sim.waves`, no wave forces in the plane). The run starts on the path's first
+point, heading along the path, at the commanded speed (surge = speed, sway = yaw rate = 0,
+thrusters at the straight-line balance), so no acceleration transient pollutes the trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import Field
+from tqdm import tqdm
+
+from curvitrack.configbase import Config, require_finite
+from curvitrack.errors import InputError
+from curvitrack.geometry import body_to_world_xy, wrap_to_pi
+from curvitrack.sim.guidance import GuidanceConfig, LosGuidance
+from curvitrack.sim.paths import Path, ScenarioGeometry, scenario_path
+from curvitrack.sim.trajectory import VesselTrajectory
+from curvitrack.sim.vessel import VesselModel, VesselState
+from curvitrack.sim.vessel_presets import VesselParams, vessel_preset
+from curvitrack.sim.waves import DeckMotion, WaveField
+from curvitrack.sim.waves import sea_state as sea_state_config
+
+
+class VesselSimConfig(Config):
+    """Settings of a vessel run."""
+
+    dt: float = Field(
+        default=0.025,
+        gt=0,
+        le=0.05,
+        description="integration step (RK4) and output sample time [s]",
+    )
+    control_period: float = Field(
+        default=0.05,
+        gt=0,
+        description="autopilot update period [s] (20 Hz); updates happen on whole steps",
+    )
+    turn_speed_margin: float = Field(
+        default=0.9,
+        gt=0,
+        le=1.0,
+        description="largest commanded speed as a fraction of the full-thrust straight speed; "
+        "the rest "
+        "of the thrust is kept for the surge loss and the differential thrust of turns [-]",
+    )
+    guidance: GuidanceConfig = Field(default_factory=GuidanceConfig, description="autopilot gains")
+    geometry: ScenarioGeometry = Field(
+        default_factory=ScenarioGeometry, description="scenario path sizes"
+    )
+
+
+def reachable_speed(vessel: VesselParams, config: VesselSimConfig) -> float:
+    """The largest speed [m/s] a run may command: margin times the full-thrust straight speed."""
+    return config.turn_speed_margin * vessel.max_straight_speed()
+
+
+def check_speed(vessel: VesselParams, speed: float, config: VesselSimConfig) -> float:
+    """Validate a commanded speed [m/s]; :class:`InputError` naming the reachable speed."""
+    speed = require_finite("speed", speed, positive=True)
+    limit = reachable_speed(vessel, config)
+    if speed > limit:
+        raise InputError(
+            f"speed {speed:g} m/s is more than vessel {vessel.name!r} can hold: full thrust "
+            "balances "
+            f"damping at {vessel.max_straight_speed():.2f} m/s on a straight line, and with "
+            f"{100 * (1 - config.turn_speed_margin):.0f}% kept for turning it can follow paths "
+            "at up "
+            f"to {limit:.2f} m/s"
+        )
+    return speed
+
+
+@dataclass(frozen=True)
+class DeckState:
+    """Deck wave motion now: heave z [m], vz [m/s], roll and pitch [rad] (see DeckMotion)."""
+
+    z: float
+    vz: float
+    roll: float
+    pitch: float
+
+
+class VesselSimulator:
+    """A vessel following a path in a wave field, advanced one step at a time.
+
+    Args:
+        vessel: the vessel's parameters (e.g. ``vessel_preset("wamv")``).
+        path: the path to follow; the run starts on its first point, heading along it.
+        speed: commanded speed over ground [m/s] (checked against what the vessel can hold).
+        waves: the seeded wave field (``None``: flat water). The waves are the only random part.
+        config: step sizes and gains.
+    """
+
+    def __init__(
+        self,
+        vessel: VesselParams,
+        path: Path,
+        speed: float,
+        waves: WaveField | None = None,
+        config: VesselSimConfig | None = None,
+    ) -> None:
+        self.config = config or VesselSimConfig()
+        self.vessel = vessel
+        self.speed = check_speed(vessel, speed, self.config)
+        self.path = path
+        self.waves = waves
+        self.model = VesselModel(vessel)
+        self.guidance = LosGuidance(
+            self.model, path, self.speed, self.config.guidance, start_index=0
+        )
+        x0, y0, heading0, _ = path.sample(0.0)
+        half = 0.5 * self.model.thrust_for_speed(self.speed)
+        self.state = VesselState(x0, y0, heading0, self.speed, 0.0, 0.0, half, half)
+        self.t = 0.0
+        self._command = (half, half)
+        self._since_control = self.config.control_period  # the first step updates the autopilot
+        self._first_update = True
+
+    def step(self, dt: float | None = None) -> VesselState:
+        """Advance by ``dt`` [s] (default: the config's dt) and return the new state.
+
+        The autopilot updates when at least ``control_period`` has passed since its last update,
+        so a caller with its own (smaller) step keeps the autopilot at its rate.
+        """
+        dt = self.config.dt if dt is None else dt
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise InputError(f"dt must be > 0 and finite, got {dt}")
+        if self._since_control >= self.config.control_period - 1e-9:
+            elapsed = 0.0 if self._first_update else self._since_control
+            self._command = self.guidance.command(self.state, elapsed)
+            self._since_control = 0.0
+            self._first_update = False
+        self.state = self.model.step(self.state, self._command, dt)
+        self._since_control += dt
+        self.t += dt
+        return self.state
+
+    # --- the current state, in the frames the rest of the simulator uses ---------------------
+
+    @property
+    def heading(self) -> float:
+        """Heading [rad], wrapped to [-pi, pi)."""
+        return float(wrap_to_pi(self.state.heading))
+
+    @property
+    def velocity_world(self) -> tuple[float, float]:
+        """World-frame (ENU) velocity (vx, vy) [m/s]."""
+        s = self.state
+        vx, vy = body_to_world_xy(s.heading, s.surge, s.sway)
+        return float(vx), float(vy)
+
+    @property
+    def cross_track(self) -> float:
+        """Cross-track error at the last autopilot update [m], positive left of the path."""
+        return self.guidance.cross_track
+
+    def deck(self) -> DeckState:
+        """The deck's wave motion at the current time and place (zeros on flat water)."""
+        if self.waves is None:
+            return DeckState(0.0, 0.0, 0.0, 0.0)
+        vx, vy = self.velocity_world
+        m = self.waves.deck_motion(self.t, self.state.x, self.state.y, self.state.heading, vx, vy)
+        return DeckState(float(m.z[0]), float(m.vz[0]), float(m.roll[0]), float(m.pitch[0]))
+
+
+def simulate_vessel(
+    scenario: str,
+    vessel: str,
+    speed: float,
+    duration: float,
+    seed: int,
+    sea_state: str = "vrx-task",
+    *,
+    config: VesselSimConfig | None = None,
+    progress: bool = False,
+) -> VesselTrajectory:
+    """Run one vessel along a named scenario path and return its ground truth.
+
+    Args:
+        scenario: path name (``figure8``, ``triangle``, ``lawnmower``).
+        vessel: preset name (see :data:`~curvitrack.sim.vessel_presets.VESSEL_PRESETS`).
+        speed: commanded speed over ground [m/s].
+        duration: simulated time [s], > 0; the output has samples at 0, dt, ..., duration.
+        seed: seed of the wave phases; the same seed gives identical arrays.
+        sea_state: sea state (see :data:`~curvitrack.sim.waves.SEA_STATES`).
+        config: step sizes, gains, path sizes.
+        progress: show a tqdm progress bar.
+
+    Raises:
+        InputError: unknown names (the message lists the valid ones), a non-finite or
+            non-positive speed or duration, a speed above what the vessel can hold.
+    """
+    config = config or VesselSimConfig()
+    params = vessel_preset(vessel)
+    path = scenario_path(scenario, config.geometry)
+    waves_config = sea_state_config(sea_state)
+    duration = require_finite("duration", duration, positive=True)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise InputError(f"seed must be an integer, got {seed!r}")
+    sim = VesselSimulator(params, path, speed, WaveField(waves_config, int(seed)), config)
+    steps = round(duration / config.dt)
+    if steps < 1:
+        raise InputError(f"duration ({duration} s) must be at least one step (dt = {config.dt} s)")
+    rows = [sim.state]
+    step = sim.step
+    with tqdm(total=steps, disable=not progress, unit="step", desc=f"{vessel} {scenario}") as bar:
+        chunk = 1000
+        for start in range(0, steps, chunk):
+            for _ in range(min(chunk, steps - start)):
+                rows.append(step())
+            bar.update(min(chunk, steps - start))
+    return _trajectory(np.arange(steps + 1) * config.dt, np.array(rows), sim.waves)
+
+
+def _trajectory(t: np.ndarray, rows: np.ndarray, waves: WaveField | None) -> VesselTrajectory:
+    """Assemble the trajectory from the recorded states (rows: the VesselState fields)."""
+    x, y, heading, surge, sway, yaw_rate, thrust_left, thrust_right = rows.T
+    vx, vy = body_to_world_xy(heading, surge, sway)
+    if waves is None:
+        zero = np.zeros_like(t)
+        deck = DeckMotion(zero, zero, zero, zero)
+    else:
+        deck = waves.deck_motion(t, x, y, heading, vx, vy)
+    return VesselTrajectory(
+        t=t,
+        x=x,
+        y=y,
+        z=deck.z,
+        roll=deck.roll,
+        pitch=deck.pitch,
+        heading=np.asarray(wrap_to_pi(heading), dtype=float),
+        vx=vx,
+        vy=vy,
+        vz=deck.vz,
+        heading_rate=yaw_rate,
+        surge=surge,
+        sway=sway,
+        thrust_left=thrust_left,
+        thrust_right=thrust_right,
+    )
+
+
+def speed_table(
+    vessels: list[str],
+    scenarios: list[str],
+    fractions: tuple[float, ...] = (0.5, 0.7, 0.9),
+    duration: float = 120.0,
+    config: VesselSimConfig | None = None,
+) -> list[dict[str, float | str]]:
+    """Measure how well each preset holds speed and path on each scenario (flat water).
+
+    For every vessel, scenario and commanded speed (``fractions`` of the full-thrust straight
+    speed) one run of ``duration`` seconds gives the mean speed over ground, the lowest speed
+    (5th percentile) and the largest cross-track error.
+    """
+    config = config or VesselSimConfig()
+    rows: list[dict[str, float | str]] = []
+    for name in vessels:
+        params = vessel_preset(name)
+        for scenario in scenarios:
+            path = scenario_path(scenario, config.geometry)
+            for fraction in fractions:
+                speed = fraction * params.max_straight_speed()
+                sim = VesselSimulator(params, path, speed, None, config)
+                speeds, errors = [], []
+                for _ in range(round(duration / config.dt)):
+                    s = sim.step()
+                    speeds.append(math.hypot(s.surge, s.sway))
+                    errors.append(abs(sim.cross_track))
+                rows.append(
+                    {
+                        "vessel": name,
+                        "scenario": scenario,
+                        "commanded": speed,
+                        "mean_speed": float(np.mean(speeds)),
+                        "p5_speed": float(np.percentile(speeds, 5)),
+                        "max_cross_track": float(np.max(errors)),
+                    }
+                )
+    return rows
+
+
+def speed_table_markdown(rows: list[dict[str, float | str]]) -> str:
+    """The rows of :func:`speed_table` as a Markdown table."""
+    lines = [
+        "| vessel | scenario | commanded [m/s] | mean speed [m/s] | 5th pct speed [m/s] "
+        "| max cross-track [m] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['vessel']} | {r['scenario']} | {r['commanded']:.2f} | {r['mean_speed']:.2f} "
+            f"| {r['p5_speed']:.2f} | {r['max_cross_track']:.2f} |"
+        )
+    return "\n".join(lines)
