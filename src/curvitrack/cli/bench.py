@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from curvitrack.cli import LazyGroup
-
 import click
+
+from curvitrack.cli import LazyGroup
 
 #: benchmark name -> "module:attribute" of its click command.
 BENCHMARKS: dict[str, str] = {
     "sim-vessel": "curvitrack.benchmarks.sim_vessel:sim_vessel",
+    "mpc": "curvitrack.benchmarks.mpc:mpc",
 }
 
 

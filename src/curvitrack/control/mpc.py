@@ -1,0 +1,523 @@
+"""The landing MPC: condensed per-axis QPs with the sigmoid landing term, soft state bounds, DAQP.
+
+Problem (paper eq. 8-10), for the state x_0 (12,) and the reference rows r_1 .. r_Mp (row m-1 of
+``reference`` is the desired state at t_0 + m dt_p)::
+
+    min_U  J1 + J2 + slack penalty
+    J1 = sum_m (r_m - x_m)' S (r_m - x_m) + sum_k (u_k - u_{k-1})' T (u_k - u_{k-1})
+    J2 = sum_m alpha_L f(h_m) (vz_deck_m - vz_m)^2
+    x_{m+1} = D x_m + E u_min(m, Mc-1),   |u_k| <= jerk bound (hard),
+    |v_m| <= speed + s_v,  |a_m| <= acceleration + s_a  (per axis, every predicted step)
+
+The dynamics, S and T are block diagonal per axis (x, y, z, heading), so the problem splits into
+four QPs of Mc + 2 variables (Mc jerks and the two slacks s_v, s_a >= 0, penalised by an exact L1
+plus a small L2 weight). Their Hessians are built once; per solve only the linear terms and bounds
+change, and the z-axis Hessian while J2 is on. f is evaluated on the heights above the deck of a
+rollout of the previous solution's inputs from the current state, so every solve stays a QP.
+
+Heading references are unwrapped along the horizon, starting next to the current heading, so a
+reference across +-pi turns the short way. ``u_{-1}`` is the first input of the previous solution.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from curvitrack.control.condensed import build_axis_prediction
+from curvitrack.control.landing_cost import landing_cost, landing_weight
+from curvitrack.control.mpc_config import MPCConfig
+from curvitrack.control.qp_solvers import (
+    OPTIMAL,
+    DaqpBackend,
+    OsqpBackend,
+    QPBackend,
+    QPProblem,
+)
+from curvitrack.control.uav_model import (
+    ACCELERATION,
+    AXES,
+    AXIS_ORDER,
+    N_AXES,
+    N_INPUTS,
+    N_STATES,
+    POSITION,
+    VELOCITY,
+    TripleIntegratorModel,
+)
+from curvitrack.errors import InputError
+from curvitrack.geometry import angle_difference
+
+_Z_AXIS = AXES.index("z")
+_HEADING = POSITION[AXES.index("heading")]
+_N_SLACK = 2  # one slack for the speed bound, one for the acceleration bound, per axis
+#: Status when a solution exists only with relaxed (violated) velocity/acceleration bounds.
+RELAXED = "relaxed"
+
+
+@dataclass(frozen=True)
+class MPCResult:
+    """One MPC solution (world frame ENU, SI units).
+
+    Attributes:
+        inputs: (Mc, 4) jerks [m/s^3, rad/s^3]; the last one is held until Mp.
+        states: (Mp, 12) predicted states x_1 .. x_Mp (a rollout of ``inputs`` from the state).
+        velocity_command: (3,) desired world velocity [m/s] for the inner loop: the predicted
+            velocity at step ``command_lookahead_steps``.
+        heading_rate_command: desired heading rate [rad/s] at the same step.
+        status: ``"optimal"``; ``"relaxed"`` (the speed / acceleration bounds cannot all be met
+            from this state: the soft QP took the least violation); or ``"fallback: <why>"``
+            (solver failure: braking towards hover).
+        solve_time_s: wall time of the whole ``solve`` call [s].
+        max_violation: largest violation of a speed / acceleration / jerk bound by the predicted
+            states and inputs [SI units of the bound].
+        previous_input: (4,) the u_{-1} this solution's input-change cost started from.
+    """
+
+    inputs: NDArray[np.float64]
+    states: NDArray[np.float64]
+    velocity_command: NDArray[np.float64]
+    heading_rate_command: float
+    status: str
+    solve_time_s: float
+    max_violation: float
+    previous_input: NDArray[np.float64]
+
+    @property
+    def is_fallback(self) -> bool:
+        return self.status.startswith("fallback")
+
+
+def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """``value`` as a float array of ``shape``; a ValueError names the argument and a bad index."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a numeric array of shape {shape}") from None
+    if array.shape != shape:
+        raise InputError(f"{name} must have shape {shape}, got {array.shape}")
+    if not np.isfinite(array).all():
+        index = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        shown = index[0] if len(index) == 1 else index
+        raise InputError(f"{name}[{shown}] must be finite, got {array[index]}")
+    return array
+
+
+def unwrap_headings(start: float, headings: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Headings [rad] shifted by multiples of 2 pi into a continuous sequence that begins within
+    pi of ``start`` (each step the short way round)."""
+    previous = np.concatenate(([start], headings[:-1]))
+    return start + np.cumsum(angle_difference(headings, previous))
+
+
+def reference_from_prediction(
+    positions: ArrayLike,
+    velocities: ArrayLike,
+    headings: ArrayLike,
+    follow_height: float,
+    dt: float,
+    heading_rates: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """The 12-column MPC reference from a predicted USV trajectory sampled every ``dt`` [s].
+
+    Args:
+        positions: (N, 3) predicted deck positions [m], world ENU, at t_0 + dt .. t_0 + N dt.
+        velocities: (N, 3) predicted deck velocities [m/s].
+        headings: (N,) predicted USV headings [rad] (any wrapping).
+        follow_height: height above the deck to hold [m] (0 lands on it; use J2 for the descent).
+        dt: sample step [s], normally ``MPCConfig.dt_p``.
+        heading_rates: (N,) [rad/s]; None differentiates the (unwrapped) headings.
+
+    Returns:
+        (N, 12) rows ``[x, vx, ax, y, vy, ay, z + follow_height, vz, az, heading, rate, acc]``; the
+        accelerations are finite differences of the velocities.
+    """
+    positions = np.asarray(positions, dtype=float)
+    n = positions.shape[0] if positions.ndim == 2 else -1
+    if n < 2:
+        raise InputError(f"positions must have shape (N, 3) with N >= 2, got {positions.shape}")
+    positions = _finite("positions", positions, (n, 3))
+    velocities = _finite("velocities", velocities, (n, 3))
+    headings = _finite("headings", headings, (n,))
+    if not np.isfinite(follow_height):
+        raise InputError(f"follow_height must be finite, got {follow_height}")
+    if not np.isfinite(dt) or dt <= 0.0:
+        raise InputError(f"dt must be a finite positive step [s], got {dt}")
+    continuous = unwrap_headings(float(headings[0]), headings)
+    rates = (
+        np.gradient(continuous, dt)
+        if heading_rates is None
+        else _finite("heading_rates", heading_rates, (n,))
+    )
+    reference = np.empty((n, N_STATES))
+    reference[:, POSITION[:3]] = positions + np.array([0.0, 0.0, follow_height])
+    reference[:, VELOCITY[:3]] = velocities
+    reference[:, ACCELERATION[:3]] = np.gradient(velocities, dt, axis=0)
+    reference[:, _HEADING] = headings
+    reference[:, VELOCITY[3]] = rates
+    reference[:, ACCELERATION[3]] = np.gradient(rates, dt)
+    return reference
+
+
+class LandingMPC:
+    """Follow-and-land MPC (paper section "UAV Prediction and Control Model").
+
+    ``solve`` remembers the previous solution (input-change anchor, J2 heights, solver warm start);
+    :meth:`reset` forgets it. Not thread-safe: one instance per control loop.
+    """
+
+    def __init__(self, config: MPCConfig | None = None) -> None:
+        self.config = config if config is not None else MPCConfig()
+        cfg = self.config
+        self.model = TripleIntegratorModel(cfg.dt_p)
+        mp, mc = self._mp, self._mc = cfg.prediction_horizon, cfg.control_horizon
+        prediction = build_axis_prediction(cfg.dt_p, mp, mc)
+        # Flattened in (step, order) order: free = phi @ s_0 and forced = gamma @ U, both (3 Mp,).
+        self._phi = prediction.phi.reshape(mp * AXIS_ORDER, AXIS_ORDER)
+        self._gamma = prediction.gamma.reshape(mp * AXIS_ORDER, mc)
+        self._gamma_p, self._gamma_v = prediction.gamma[:, 0, :], prediction.gamma[:, 1, :]
+        self._first = prediction.first
+        self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
+        weights = cfg.state_weights.per_axis()
+        self._changes = cfg.input_change_weights.per_axis()
+        dd = prediction.difference.T @ prediction.difference
+        # J1 per axis: 0.5 U' H U + f' U with f = gradients[a] @ (free - ref) - 2 T_a u_prev e_0.
+        self._hessians = np.empty((N_AXES, mc, mc))
+        self._gradients = np.empty((N_AXES, mc, mp * AXIS_ORDER))
+        for axis in range(N_AXES):
+            w = np.tile(weights[axis], mp)
+            self._hessians[axis] = (
+                2.0 * (self._gamma.T * w) @ self._gamma + 2.0 * self._changes[axis] * dd
+            )
+            self._gradients[axis] = 2.0 * self._gamma.T * w
+        self._linear = np.empty((N_AXES, mc))
+        # Hard QP: bounds on the jerks, then rows [G_v; G_a] U within +-limit - free response.
+        self._hard_rows = np.vstack((self._gamma_v, prediction.gamma[:, 2, :]))
+        self._hard_limits = np.concatenate(
+            (np.repeat(self._speed[:, None], mp, 1), np.repeat(self._acc[:, None], mp, 1)), 1
+        )
+        self._hard_lower = np.concatenate(
+            (np.repeat(-self._jerk[:, None], mc, 1), -self._hard_limits), 1
+        )
+        self._hard_upper = np.concatenate(
+            (np.repeat(self._jerk[:, None], mc, 1), self._hard_limits), 1
+        )
+        # Soft QP (only when the hard one is infeasible): slacks s_v, s_a >= 0 relax the rows.
+        soft = cfg.soft_constraints
+        self._soft_rows = np.zeros((4 * mp, mc + _N_SLACK))
+        for block, (rows, sign, slack) in enumerate(
+            (
+                (self._gamma_v, 1.0, 0),
+                (self._gamma_v, -1.0, 0),
+                (self._hard_rows[mp:], 1.0, 1),
+                (self._hard_rows[mp:], -1.0, 1),
+            )
+        ):
+            self._soft_rows[block * mp : (block + 1) * mp, :mc] = sign * rows
+            self._soft_rows[block * mp : (block + 1) * mp, mc + slack] = -1.0
+        self._soft_penalty_hessian = np.eye(_N_SLACK) * soft.quadratic_weight
+        self._soft_penalty_linear = np.full(_N_SLACK, soft.linear_weight)
+        self._backends: list[QPBackend] = []
+        self._soft_backends: list[QPBackend] = []
+        self.reset()
+
+    # ----------------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the previous solution: zero previous input, cold solvers."""
+        self._previous_input = np.zeros(N_INPUTS)
+        self._previous_inputs = np.zeros((self._mc, N_INPUTS))
+        self._z_hessian_modified = False
+        self._backends, self._soft_backends = [], []
+        zero_free = np.zeros(self._mp * AXIS_ORDER)
+        for axis in range(N_AXES):
+            hard = self._make_backend()
+            lower, upper = self._hard_bounds(axis, zero_free)
+            hard.setup(
+                QPProblem(self._hessians[axis], np.zeros(self._mc), self._hard_rows, lower, upper)
+            )
+            self._backends.append(hard)
+            soft = self._make_backend()
+            lower, upper = self._soft_bounds(axis, zero_free)
+            soft.setup(
+                QPProblem(
+                    self._soft_hessian(self._hessians[axis]),
+                    self._soft_linear(np.zeros(self._mc)),
+                    self._soft_rows,
+                    lower,
+                    upper,
+                )
+            )
+            self._soft_backends.append(soft)
+
+    @property
+    def previous_input(self) -> NDArray[np.float64]:
+        """(4,) the u_{-1} that the next ``solve`` (and ``cost`` by default) starts from."""
+        return self._previous_input.copy()
+
+    def reference_from_prediction(
+        self,
+        positions: ArrayLike,
+        velocities: ArrayLike,
+        headings: ArrayLike,
+        follow_height: float,
+        heading_rates: ArrayLike | None = None,
+    ) -> NDArray[np.float64]:
+        """:func:`reference_from_prediction` with this MPC's step dt_p."""
+        return reference_from_prediction(
+            positions, velocities, headings, follow_height, self.config.dt_p, heading_rates
+        )
+
+    # ----------------------------------------------------------------------------------------
+    def solve(
+        self,
+        state: ArrayLike,
+        reference: ArrayLike,
+        deck_z: ArrayLike | None = None,
+        deck_vz: ArrayLike | None = None,
+    ) -> MPCResult:
+        """Solve one MPC step.
+
+        Args:
+            state: (12,) current UAV state (layout in :mod:`curvitrack.control.uav_model`).
+            reference: (Mp, 12) desired states x*_1 .. x*_Mp; what S weighs: see docs/mpc.md.
+            deck_z, deck_vz: (Mp,) predicted deck height [m] and vertical velocity [m/s];
+                given together, they switch J2 on.
+
+        Raises:
+            ValueError (InputError) for wrong shapes or non-finite values, naming the argument and
+            index. Solver failures never raise: they return a braking fallback command.
+        """
+        start = time.perf_counter()
+        state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
+        previous_input = self._previous_input.copy()
+        # Free responses of all axes, (N_AXES, 3 Mp) in (step, order) order.
+        frees = (self._phi @ state.reshape(N_AXES, AXIS_ORDER).T).T
+        try:
+            inputs, status = self._solve_axes(frees, reference, deck, previous_input)
+        except Exception as error:
+            inputs, status = None, f"{type(error).__name__}: {error}"
+        if inputs is None:
+            inputs = self._braking_inputs(state)
+            status = f"fallback: {status}"
+            self.reset()
+        states = self._predict(frees, inputs)
+        violation = self._violation(states, inputs)
+        if not status.startswith("fallback"):
+            self._previous_input = inputs[0].copy()
+            self._previous_inputs = inputs.copy()
+        look = states[self.config.command_lookahead_steps - 1]
+        return MPCResult(
+            inputs=inputs,
+            states=states,
+            velocity_command=look[VELOCITY[:3]].copy(),
+            heading_rate_command=float(look[VELOCITY[3]]),
+            status=status,
+            solve_time_s=time.perf_counter() - start,
+            max_violation=violation,
+            previous_input=previous_input,
+        )
+
+    def cost(
+        self,
+        state: ArrayLike,
+        reference: ArrayLike,
+        inputs: ArrayLike,
+        deck_z: ArrayLike | None = None,
+        deck_vz: ArrayLike | None = None,
+        previous_input: ArrayLike | None = None,
+    ) -> float:
+        """J1 + J2 of the input sequence ``inputs`` (Mc, 4) from ``state`` (paper eq. 8).
+
+        f in J2 is evaluated on the heights of this rollout (the paper's cost); ``previous_input``
+        (4,) is u_{-1}, by default the one the next ``solve`` starts from.
+        """
+        state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
+        inputs = _finite("inputs", inputs, (self._mc, N_INPUTS))
+        u_prev = (
+            self._previous_input
+            if previous_input is None
+            else _finite("previous_input", previous_input, (N_INPUTS,))
+        )
+        states = self.model.rollout(state, inputs, self._mp)
+        weights = np.concatenate(self.config.state_weights.per_axis())
+        j1_states = float(np.sum(weights * (reference - states) ** 2))
+        changes = np.diff(np.vstack([u_prev, inputs]), axis=0)
+        j1_inputs = float(np.sum(self._changes * changes**2))
+        j2 = 0.0
+        if deck is not None:
+            z = states[:, POSITION[_Z_AXIS]]
+            j2 = landing_cost(
+                z - deck[0], states[:, VELOCITY[_Z_AXIS]], deck[1], self.config.landing
+            )
+        return j1_states + j1_inputs + j2
+
+    # ----------------------------------------------------------------------------------------
+    def _make_backend(self) -> QPBackend:
+        cfg = self.config
+        if cfg.solver == "daqp":
+            return DaqpBackend(cfg.daqp_primal_tol, cfg.solver_time_limit_s, cfg.daqp_iter_limit)
+        return OsqpBackend(cfg.osqp_eps, cfg.solver_time_limit_s)
+
+    def _hard_bounds(
+        self, axis: int, free: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(lower, upper) of the hard QP of ``axis`` for the free response (3 Mp,)."""
+        mc, mp = self._mc, self._mp
+        lower, upper = self._hard_lower[axis], self._hard_upper[axis]
+        limits = self._hard_limits[axis]
+        free_va = np.concatenate((free[1::AXIS_ORDER], free[2::AXIS_ORDER]))
+        np.subtract(-limits, free_va, out=lower[mc : mc + 2 * mp])
+        np.subtract(limits, free_va, out=upper[mc : mc + 2 * mp])
+        return lower, upper
+
+    def _soft_bounds(
+        self, axis: int, free: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(lower, upper) of the soft QP: jerks, slacks >= 0, ``+-G U - s <= limit -+ free``."""
+        free_v, free_a = free[1::AXIS_ORDER], free[2::AXIS_ORDER]
+        speed, acc, jerk = self._speed[axis], self._acc[axis], self._jerk[axis]
+        upper = np.concatenate(
+            (
+                np.full(self._mc, jerk),
+                np.full(_N_SLACK, np.inf),
+                speed - free_v,
+                speed + free_v,
+                acc - free_a,
+                acc + free_a,
+            )
+        )
+        lower = np.concatenate(
+            (
+                np.full(self._mc, -jerk),
+                np.zeros(_N_SLACK),
+                np.full(4 * self._mp, -np.inf),
+            )
+        )
+        return lower, upper
+
+    def _soft_hessian(self, hessian: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.block(
+            [
+                [hessian, np.zeros((self._mc, _N_SLACK))],
+                [np.zeros((_N_SLACK, self._mc)), self._soft_penalty_hessian],
+            ]
+        )
+
+    def _soft_linear(self, linear: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.concatenate((linear, self._soft_penalty_linear))
+
+    def _solve_axes(
+        self,
+        frees: NDArray[np.float64],
+        reference: NDArray[np.float64],
+        deck: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+        previous_input: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64] | None, str]:
+        """Solve the four axis QPs: the hard one, and the soft one where the hard is infeasible."""
+        mc = self._mc
+        per_axis_reference = reference.reshape(self._mp, N_AXES, AXIS_ORDER).transpose(1, 0, 2)
+        residual = frees - per_axis_reference.reshape(N_AXES, -1)
+        linear = self._linear
+        linear[:] = np.matmul(self._gradients, residual[:, :, None])[:, :, 0]
+        linear[:, 0] -= 2.0 * self._changes * previous_input
+        inputs = np.empty((mc, N_INPUTS))
+        status = OPTIMAL
+        for axis, backend in enumerate(self._backends):
+            hessian = None
+            if axis == _Z_AXIS and (deck is not None or self._z_hessian_modified):
+                hessian = self._landing_terms(frees[axis], deck)
+            lower, upper = self._hard_bounds(axis, frees[axis])
+            backend.update(linear[axis], lower, upper, hessian)
+            solution = backend.solve()
+            if solution.infeasible:
+                soft = self._soft_backends[axis]
+                lower, upper = self._soft_bounds(axis, frees[axis])
+                full_hessian = self._hessians[axis] if hessian is None else hessian
+                soft.update(
+                    self._soft_linear(linear[axis]), lower, upper, self._soft_hessian(full_hessian)
+                )
+                solution = soft.solve()
+                status = RELAXED
+            if solution.status != OPTIMAL:
+                return None, f"{solution.status} on axis {AXES[axis]}"
+            inputs[:, axis] = solution.x[:mc]
+        if not np.isfinite(inputs).all():
+            return None, "non-finite solver output"
+        return inputs, status
+
+    def _landing_terms(
+        self,
+        free: NDArray[np.float64],
+        deck: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+    ) -> NDArray[np.float64]:
+        """z-axis Hessian with J2 (weights frozen at the heights of the previous solution's inputs,
+        rolled out from this state); adds J2's gradient to the z row of the linear terms. With
+        ``deck`` None, the plain J1 Hessian (J2 just switched off)."""
+        if deck is None:
+            self._z_hessian_modified = False
+            return self._hessians[_Z_AXIS]
+        deck_z, deck_vz = deck
+        free_p, free_v = free[0::AXIS_ORDER], free[1::AXIS_ORDER]
+        heights = free_p + self._gamma_p @ self._previous_inputs[:, _Z_AXIS] - deck_z
+        w = 2.0 * self.config.landing.alpha_l * landing_weight(heights, self.config.landing)
+        weighted = self._gamma_v.T * w
+        self._linear[_Z_AXIS] += weighted @ (free_v - deck_vz)
+        self._z_hessian_modified = True
+        return self._hessians[_Z_AXIS] + weighted @ self._gamma_v
+
+    def _predict(
+        self, frees: NDArray[np.float64], inputs: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Predicted states (Mp, 12) of the jerks ``inputs`` (Mc, 4) from the free responses."""
+        forced = frees + (self._gamma @ inputs).T
+        return (
+            forced.reshape(N_AXES, self._mp, AXIS_ORDER)
+            .transpose(1, 0, 2)
+            .reshape(self._mp, N_STATES)
+        )
+
+    def _violation(self, states: NDArray[np.float64], inputs: NDArray[np.float64]) -> float:
+        return max(
+            float((np.abs(states[:, 1::AXIS_ORDER]) - self._speed).max()),
+            float((np.abs(states[:, 2::AXIS_ORDER]) - self._acc).max()),
+            float((np.abs(inputs) - self._jerk).max()),
+            0.0,
+        )
+
+    def _braking_inputs(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Fallback jerks: drive every axis' acceleration towards ``-v / brake_time`` (clipped to
+        the acceleration bound) as fast as the jerk bound allows; the held last input is zero."""
+        tau, dt = self.config.fallback_brake_time_s, self.config.dt_p
+        velocity, acceleration = state[VELOCITY].copy(), state[ACCELERATION].copy()
+        inputs = np.zeros((self._mc, N_INPUTS))
+        for k in range(self._mc - 1):
+            target = np.clip(-velocity / tau, -self._acc, self._acc)
+            jerk = np.clip((target - acceleration) / dt, -self._jerk, self._jerk)
+            velocity += acceleration * dt + jerk * dt**2 / 2.0
+            acceleration += jerk * dt
+            inputs[k] = jerk
+        return inputs
+
+    def _validate(
+        self,
+        state: ArrayLike,
+        reference: ArrayLike,
+        deck_z: ArrayLike | None,
+        deck_vz: ArrayLike | None,
+    ) -> tuple[
+        NDArray[np.float64],
+        NDArray[np.float64],
+        tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+    ]:
+        state = _finite("state", state, (N_STATES,))
+        reference = _finite("reference", reference, (self._mp, N_STATES)).copy()
+        reference[:, _HEADING] = unwrap_headings(float(state[_HEADING]), reference[:, _HEADING])
+        if (deck_z is None) != (deck_vz is None):
+            raise InputError("deck_z and deck_vz must be given together (both switch J2 on)")
+        if deck_z is None:
+            return state, reference, None
+        deck = (_finite("deck_z", deck_z, (self._mp,)), _finite("deck_vz", deck_vz, (self._mp,)))
+        return state, reference, deck

@@ -1,0 +1,167 @@
+"""QP backends behind one small interface: DAQP (the fast default) and OSQP (the comparison).
+
+Problem form (DAQP's)::
+
+    minimise 0.5 x' H x + f' x   subject to   lower <= [x; A x] <= upper
+
+``lower``/``upper`` have n + m entries: the first n bound x itself, the rest the rows of A (m, n).
+A backend is set up once with the full problem; per solve only ``f``, the bounds and
+(optionally) ``H`` change, and the backend warm-starts from its previous solution / active set.
+Backends keep their own copies of the data (DAQP's workspace points into the arrays it is given).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import daqp
+import numpy as np
+import osqp
+from numpy.typing import NDArray
+from scipy import sparse
+
+#: Status of a successful solve; anything else says why the solve failed.
+OPTIMAL = "optimal"
+
+#: DAQP exit flags (https://darnstrom.github.io/daqp/parameters), for readable statuses.
+_DAQP_INFEASIBLE = -1
+_DAQP_EXITFLAGS = {
+    -1: "infeasible",
+    -2: "cycling",
+    -3: "unbounded",
+    -4: "iteration limit",
+    -5: "nonconvex",
+    -6: "overdetermined initial active set",
+    -7: "time limit",
+}
+
+
+@dataclass
+class QPProblem:
+    """``min 0.5 x'Hx + f'x  s.t.  lower <= [x; A x] <= upper`` (see the module docstring)."""
+
+    H: NDArray[np.float64]
+    f: NDArray[np.float64]
+    A: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+
+
+@dataclass
+class QPSolution:
+    """Primal solution, ``"optimal"`` or the reason of the failure, iteration count, and whether
+    the solver proved the constraints infeasible."""
+
+    x: NDArray[np.float64]
+    status: str
+    iterations: int
+    infeasible: bool = False
+
+
+class QPBackend(Protocol):
+    """A warm-started QP solver for a problem whose structure stays fixed."""
+
+    def setup(self, problem: QPProblem) -> None: ...
+
+    def update(
+        self,
+        f: NDArray[np.float64],
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        H: NDArray[np.float64] | None = None,
+    ) -> None: ...
+
+    def solve(self) -> QPSolution: ...
+
+
+class DaqpBackend:
+    """DAQP (dual active-set) with hot start: the previous active set seeds the next solve."""
+
+    def __init__(self, primal_tol: float, time_limit_s: float, iter_limit: int) -> None:
+        self._settings = {
+            "primal_tol": primal_tol,
+            "time_limit": time_limit_s,
+            "iter_limit": iter_limit,
+        }
+        self._model = daqp.Model()
+
+    def setup(self, problem: QPProblem) -> None:
+        self._H, self._f, self._A = problem.H.copy(), problem.f.copy(), problem.A.copy()
+        self._lower, self._upper = problem.lower.copy(), problem.upper.copy()
+        self._model.setup(self._H, self._f, self._A, self._upper, self._lower)
+        self._model.settings = self._settings
+
+    def update(self, f, lower, upper, H=None) -> None:
+        np.copyto(self._f, f)
+        np.copyto(self._lower, lower)
+        np.copyto(self._upper, upper)
+        if H is None:
+            self._model.update(f=self._f, bupper=self._upper, blower=self._lower)
+        else:
+            np.copyto(self._H, H)
+            self._model.update(H=self._H, f=self._f, bupper=self._upper, blower=self._lower)
+
+    def solve(self) -> QPSolution:
+        x, _, exitflag, info = self._model.solve()
+        status = (
+            OPTIMAL
+            if exitflag >= 1
+            else f"daqp {_DAQP_EXITFLAGS.get(exitflag, 'failure')} (exitflag {exitflag})"
+        )
+        return QPSolution(
+            x=np.asarray(x, dtype=float),
+            status=status,
+            iterations=int(info["iterations"]),
+            infeasible=exitflag == _DAQP_INFEASIBLE,
+        )
+
+
+class OsqpBackend:
+    """OSQP (ADMM) on the same problem, warm-started; ``eps`` None keeps OSQP's defaults."""
+
+    def __init__(self, eps: float | None, time_limit_s: float) -> None:
+        self._settings: dict[str, float | bool] = {"verbose": False, "time_limit": time_limit_s}
+        if eps is not None:
+            self._settings.update(eps_abs=eps, eps_rel=eps, polishing=True)
+        self._solver = osqp.OSQP()
+        self._n = 0
+
+    def setup(self, problem: QPProblem) -> None:
+        self._n = problem.H.shape[0]
+        stacked = sparse.csc_matrix(np.vstack([np.eye(self._n), problem.A]))
+        self._solver.setup(
+            P=self._upper_triangle(problem.H),
+            q=problem.f,
+            A=stacked,
+            l=problem.lower,
+            u=problem.upper,
+            **self._settings,
+        )
+
+    def update(self, f, lower, upper, H=None) -> None:
+        if H is None:
+            self._solver.update(q=f, l=lower, u=upper)
+        else:
+            self._solver.update(q=f, l=lower, u=upper, Px=self._upper_triangle(H).data)
+
+    def solve(self) -> QPSolution:
+        result = self._solver.solve()
+        status_text = str(result.info.status)
+        ok = (
+            result.info.status_val in (1, 2)
+            and result.x is not None
+            and np.all(np.isfinite(result.x))
+        )
+        x = np.asarray(result.x, dtype=float) if result.x is not None else np.zeros(self._n)
+        status = OPTIMAL if ok else f"osqp {status_text}"
+        infeasible = "infeasible" in status_text and "dual" not in status_text
+        return QPSolution(
+            x=x, status=status, iterations=int(result.info.iter), infeasible=infeasible
+        )
+
+    @staticmethod
+    def _upper_triangle(H: NDArray[np.float64]) -> sparse.csc_matrix:
+        # Keep explicit zeros in the dense triangle so that the sparsity pattern never changes.
+        rows, cols = np.triu_indices(H.shape[0])
+        return sparse.csc_matrix((H[rows, cols], (rows, cols)), shape=H.shape)
