@@ -1,0 +1,104 @@
+"""The one Kalman time update, measurement update and Mahalanobis gate of the project.
+
+The linear filters (CurviTrack, 12D LKF, the heave predictor) and the UKF all correct their
+state with :func:`gated_update`, which takes the innovation ``y``, its covariance ``S`` and the
+state-measurement cross covariance ``C`` (``P H^T`` for a linear filter, the sigma-point cross
+covariance for the UKF):
+
+    d^2 = y^T S^-1 y            (gate: reject when d^2 > threshold)
+    K   = C S^-1
+    x  <- x + K y,   P <- P - K C^T
+
+Measurements of the linear filters select state components (``H`` is a row selection), so
+:func:`selected_update` forms ``S = P[rows, rows] + R`` and ``C = P[:, rows]`` without building H.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg.lapack import dposv
+from scipy.stats import chi2
+
+from curvitrack.geometry import wrap_to_pi
+
+Array = NDArray[np.float64]
+
+
+def gate_threshold(probability: float, dimension: int) -> float:
+    """Chi-square quantile: squared Mahalanobis distance a valid measurement stays below."""
+    return float(chi2.ppf(probability, dimension))
+
+
+def time_update(x: Array, P: Array, F: Array, Q: Array) -> tuple[Array, Array]:
+    """Linear prediction ``x <- F x``, ``P <- F P F^T + Q``."""
+    return F.dot(x), F.dot(P).dot(F.T) + Q
+
+
+def gated_update(
+    x: Array, P: Array, y: Array, S: Array, C: Array, threshold: float
+) -> tuple[Array, Array, float] | float:
+    """Correct ``(x, P)`` with innovation ``y`` (covariance ``S``, cross covariance ``C``).
+
+    Returns the new ``(x, P, d2)``, or only the squared Mahalanobis distance ``d2`` when it
+    exceeds ``threshold`` (the state is then left as it was).
+    """
+    # One Cholesky solve (LAPACK dposv: S is symmetric positive definite) gives S^-1 y and
+    # S^-1 C^T together; the general solver is the fallback when S is not positive definite.
+    rhs = np.concatenate((y[:, None], C.T), axis=1)
+    _, solved, info = dposv(S, rhs)
+    if info != 0:
+        solved = np.linalg.solve(S, rhs)
+    d2 = float(y.dot(solved[:, 0]))
+    if not d2 <= threshold:  # also catches NaN
+        return d2
+    x_new = x + C.dot(solved[:, 0])
+    P_new = P - C.dot(solved[:, 1:])
+    P_new += P_new.T
+    P_new *= 0.5
+    return x_new, P_new, d2
+
+
+def selected_update(
+    x: Array,
+    P: Array,
+    z: Array,
+    rows: slice | NDArray[np.int_],
+    R: Array,
+    threshold: float,
+    angle_index: int | None = None,
+) -> tuple[Array, Array, float] | float:
+    """Update with a measurement of the state components ``rows`` (H selects them).
+
+    ``angle_index`` is the position within ``z`` of an angle [rad]: its innovation is wrapped to
+    [-pi, pi) so that headings across +-pi do not jump.
+    """
+    y = z - x[rows]
+    if angle_index is not None and not -math.pi <= y[angle_index] < math.pi:
+        y[angle_index] = wrap_to_pi(y[angle_index])
+    C = P[:, rows]
+    S = C[rows] + R
+    return gated_update(x, P, y, S, C, threshold)
+
+
+def constant_velocity_pose_covariance(
+    P_pp: Array, P_pv: Array, P_vv: Array, Q_pp: Array, Q_vv: Array, step: float, steps: Array
+) -> Array:
+    """Pose covariance after ``k`` steps of a constant-velocity model, for every ``k`` in ``steps``.
+
+    With ``A^k = [[I, k dt I], [0, I]]`` and per-step noise ``diag(Q_pp, Q_vv)`` the pose block is
+    ``P_pp + T (P_pv + P_pv^T) + T^2 P_vv + k Q_pp + dt^2 (k-1) k (2k-1)/6 Q_vv`` with ``T = k dt``:
+    the closed form of iterating ``P <- A P A^T + Q`` k times (a fractional k interpolates
+    smoothly between steps). Returns shape (len(steps), n, n).
+    """
+    n = len(P_pp)
+    k = np.asarray(steps, dtype=float)
+    T = k * step
+    coefficients = np.stack(
+        (np.ones_like(k), T, T * T, k, (step * step / 6.0) * (k - 1.0) * k * (2.0 * k - 1.0)),
+        axis=1,
+    )
+    blocks = np.stack((P_pp, P_pv + P_pv.T, P_vv, Q_pp, Q_vv)).reshape(5, n * n)
+    return coefficients.dot(blocks).reshape(len(k), n, n)

@@ -1,0 +1,127 @@
+"""Linear Kalman predictors whose state is ``[positions..., rates...]`` (CurviTrack, 12D LKF).
+
+The state holds ``n`` positional components (x, y, z, angles) followed by their ``n`` rates, so the
+transition is ``A = [[I, dt I], [0, I]]`` (the paper's A for CurviTrack) and every measurement
+selects state components. Subclasses name where x, y, z, heading and each sensor's quantities sit,
+and give the continuous process-noise intensity matrix.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import abstractmethod
+from typing import ClassVar
+
+import numpy as np
+
+from curvitrack.geometry import wrap_to_pi
+from curvitrack.prediction.base import Array, Predictor
+from curvitrack.prediction.config import FilterConfig
+from curvitrack.prediction.kalman import selected_update
+from curvitrack.prediction.measurements import (
+    ImuMeasurement,
+    Measurement,
+    PoseMeasurement,
+    PositionMeasurement,
+)
+
+
+class LinearPredictor(Predictor):
+    """Shared time and measurement updates of the linear filters (see module docstring)."""
+
+    #: number of positional components n (state dimension 2 n).
+    positional: ClassVar[int]
+    #: state indices of x, y, z, heading.
+    pose_rows: ClassVar[tuple[int, int, int, int]]
+    #: state indices of the IMU's roll, pitch, roll rate, pitch rate, yaw rate (None: no IMU).
+    imu_rows: ClassVar[tuple[int, ...] | None] = None
+
+    def __init__(self, config: FilterConfig) -> None:
+        super().__init__(config)
+        n = self.positional
+        self._shift = np.zeros((2 * n, 2 * n))
+        self._shift[np.arange(n), np.arange(n, 2 * n)] = 1.0
+        self._noise_rate = self._noise_intensity()
+        self._cached_dt = -1.0
+        self._A = self._Q = None
+        pose = _as_rows(self.pose_rows)
+        self._rows = {
+            PoseMeasurement: (pose, 3),
+            PositionMeasurement: (_as_rows(self.pose_rows[:3]), None),
+        }
+        if self.imu_rows is not None:
+            self._rows[ImuMeasurement] = (np.array(self.imu_rows), None)
+        noise = config.noise
+        self._R = {}
+        for sensor in config.sensors:
+            if sensor in ("apriltag", "uvdar"):
+                n_ = getattr(noise, sensor)
+                std = [n_.position_std, n_.position_std, n_.z_std, n_.heading_std]
+            elif sensor == "gnss":
+                std = [noise.gnss.position_std, noise.gnss.position_std, noise.gnss.z_std]
+            else:
+                std = [noise.imu.attitude_std] * 2 + [noise.imu.rate_std] * 3
+            self._R[sensor] = np.diag(np.square(std))
+
+    @abstractmethod
+    def _noise_intensity(self) -> Array:
+        """Continuous process-noise intensity (variance per second), shape (2n, 2n)."""
+
+    def _transition(self, dt: float) -> tuple[Array, Array]:
+        """``A(dt)`` and ``Q(dt) = intensity dt``, cached for the last (usually the common) dt."""
+        if dt != self._cached_dt:
+            self._cached_dt = dt
+            self._A = np.eye(len(self._shift)) + dt * self._shift
+            self._Q = self._noise_rate * dt
+        return self._A, self._Q
+
+    def _propagate(self, x: Array, P: Array, dt: float) -> tuple[Array, Array]:
+        if dt == 0.0:
+            return x, P
+        A, Q = self._transition(dt)
+        return self._mean_step(x, A, dt), A.dot(P).dot(A.T) + Q
+
+    def _mean_step(self, x: Array, A: Array, dt: float) -> Array:
+        """Mean time update; the plain constant-velocity model by default."""
+        return A.dot(x)
+
+    def _correct(self, x: Array, P: Array, measurement: Measurement) -> tuple[Array, Array] | float:
+        rows, angle = self._rows[type(measurement)]
+        z = np.array(measurement.values())
+        R = self._R[measurement.sensor]
+        result = selected_update(x, P, z, rows, R, self._threshold(len(z)), angle)
+        if isinstance(result, float):
+            return result
+        x_new, P_new, _ = result
+        heading = self.pose_rows[3]
+        if not -math.pi <= x_new[heading] < math.pi:
+            x_new[heading] = wrap_to_pi(x_new[heading])
+        return x_new, P_new
+
+    def _initial_state(self, pose: PoseMeasurement) -> tuple[Array, Array]:
+        n = self.positional
+        config = self.config
+        x = np.zeros(2 * n)
+        x[list(self.pose_rows)] = pose.values()
+        std = np.empty(2 * n)
+        std[:n] = config.initial_attitude_std
+        std[n:] = config.initial_attitude_rate_std
+        std[list(self.pose_rows)] = np.sqrt(np.diag(self._R[pose.sensor]))
+        velocity_rows = [row + n for row in self.pose_rows]
+        std[velocity_rows[:3]] = config.initial_velocity_std
+        std[velocity_rows[3]] = config.initial_heading_rate_std
+        return x, np.diag(std**2)
+
+    def _pose_blocks(self, P: Array) -> tuple[Array, Array, Array]:
+        """Pose block, pose-rate cross block and rate block of ``P``."""
+        n = self.positional
+        p = list(self.pose_rows)
+        v = [row + n for row in p]
+        return P[np.ix_(p, p)], P[np.ix_(p, v)], P[np.ix_(v, v)]
+
+
+def _as_rows(rows: tuple[int, ...]) -> slice | np.ndarray:
+    """A slice when the rows are contiguous (cheaper indexing), else an index array."""
+    if list(rows) == list(range(rows[0], rows[0] + len(rows))):
+        return slice(rows[0], rows[0] + len(rows))
+    return np.array(rows)

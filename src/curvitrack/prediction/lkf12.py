@@ -1,0 +1,70 @@
+"""Baseline "12D LKF" (Novak et al. 2025, as compared in the CurviTrack paper).
+
+Point-mass kinematics in six degrees of freedom with constant velocity: state
+``[x, y, z, roll, pitch, heading, vx, vy, vz, roll_rate, pitch_rate, heading_rate]`` (world
+frame ENU; angles [rad], rates [rad/s]), transition ``A = [[I6, dt I6], [0, I6]]``, process noise
+a diagonal random walk. It fuses deck poses (AprilTag, UVDAR), GNSS position and the vessel IMU
+(roll, pitch, body rates taken as the Euler-angle rates: small roll and pitch). Its predictions are
+straight lines along the current velocity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from curvitrack.geometry import wrap_to_pi
+from curvitrack.prediction.base import Array, PosePrediction
+from curvitrack.prediction.config import Lkf12Config
+from curvitrack.prediction.kalman import constant_velocity_pose_covariance
+from curvitrack.prediction.linear import LinearPredictor
+
+
+class Lkf12(LinearPredictor):
+    """The 12-state constant-velocity LKF baseline."""
+
+    method = "lkf12"
+    positional = 6
+    pose_rows = (0, 1, 2, 5)
+    imu_rows = (3, 4, 9, 10, 11)
+
+    def __init__(self, config: Lkf12Config | None = None) -> None:
+        super().__init__(config or Lkf12Config())
+
+    def _noise_intensity(self) -> Array:
+        c = self.config
+        std = [
+            c.position_noise,
+            c.position_noise,
+            c.z_noise,
+            c.attitude_noise,
+            c.attitude_noise,
+            c.heading_noise,
+            c.velocity_noise,
+            c.velocity_noise,
+            c.vertical_velocity_noise,
+            c.attitude_rate_noise,
+            c.attitude_rate_noise,
+            c.heading_rate_noise,
+        ]
+        return np.diag(np.square(std))
+
+    def _forecast(self, horizons: Array) -> PosePrediction:
+        x, P = self._x, self._P
+        pose_rows = list(self.pose_rows)
+        rate_rows = [row + 6 for row in pose_rows]
+        velocity = np.tile(x[rate_rows], (len(horizons), 1))
+        pose = x[pose_rows] + horizons[:, None] * velocity
+        pose[:, 3] = wrap_to_pi(pose[:, 3])
+        step = self.config.prediction_step_s
+        Q = self._noise_rate * step
+        P_pp, P_pv, P_vv = self._pose_blocks(P)
+        covariance = constant_velocity_pose_covariance(
+            P_pp,
+            P_pv,
+            P_vv,
+            Q[np.ix_(pose_rows, pose_rows)],
+            Q[np.ix_(rate_rows, rate_rows)],
+            step,
+            horizons / step,
+        )
+        return PosePrediction(self.t + horizons, pose, velocity, covariance)

@@ -1,0 +1,79 @@
+"""Measurement types fed to the USV predictors (world frame ENU, SI units).
+
+Each measurement carries the time ``t`` [s] at which it was taken and, optionally, the time
+``t_received`` [s] at which it reached the predictor (latency; communicated GNSS and IMU arrive
+late). Feed measurements in arrival order; the predictors sort late ones in (see
+:class:`~curvitrack.prediction.base.Predictor`). ``sensor`` names the source so that each sensor
+gets its own noise from :class:`~curvitrack.prediction.config.MeasurementNoise`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+#: Sensors that give a deck pose (x, y, z, heading).
+POSE_SENSORS = ("apriltag", "uvdar")
+#: All sensor names the predictors know.
+SENSOR_NAMES = ("apriltag", "uvdar", "gnss", "imu")
+
+
+@dataclass(frozen=True, slots=True)
+class PoseMeasurement:
+    """Deck pose: position [m] in the world frame and heading [rad, CCW from east]."""
+
+    t: float
+    x: float
+    y: float
+    z: float
+    heading: float
+    sensor: str = "apriltag"
+    t_received: float | None = None
+
+    def values(self) -> tuple[float, ...]:
+        return (self.x, self.y, self.z, self.heading)
+
+
+@dataclass(frozen=True, slots=True)
+class PositionMeasurement:
+    """Position only [m], world frame (GNSS, converted to local ENU)."""
+
+    t: float
+    x: float
+    y: float
+    z: float
+    sensor: str = "gnss"
+    t_received: float | None = None
+
+    def values(self) -> tuple[float, ...]:
+        return (self.x, self.y, self.z)
+
+
+@dataclass(frozen=True, slots=True)
+class ImuMeasurement:
+    """Vessel IMU: roll, pitch [rad] and body angular rates [rad/s] (x forward, y left, z up)."""
+
+    t: float
+    roll: float
+    pitch: float
+    roll_rate: float
+    pitch_rate: float
+    yaw_rate: float
+    sensor: str = "imu"
+    t_received: float | None = None
+
+    def values(self) -> tuple[float, ...]:
+        return (self.roll, self.pitch, self.roll_rate, self.pitch_rate, self.yaw_rate)
+
+
+Measurement = PoseMeasurement | PositionMeasurement | ImuMeasurement
+
+
+def arrival_time(measurement: Measurement) -> float:
+    """When the measurement reached the predictor [s] (its stamp when no ``t_received``)."""
+    return measurement.t if measurement.t_received is None else measurement.t_received
+
+
+def is_finite(measurement: Measurement) -> bool:
+    """True when the stamp and every value are finite numbers."""
+    return math.isfinite(measurement.t) and all(math.isfinite(v) for v in measurement.values())

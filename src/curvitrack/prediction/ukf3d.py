@@ -1,0 +1,209 @@
+"""Baseline "3D UKF" (Novak et al. 2025, as compared in the CurviTrack paper).
+
+Unscented Kalman filter on a Fossen-style vessel model. State (15):
+
+    [x, y, heading, u, v, r, X, Y, N, z, roll, pitch, w, p, q]
+
+x, y [m] world frame ENU, heading [rad]; u, v [m/s] surge / sway and r [rad/s] yaw rate in the
+body frame; X, Y [N] and N [N m] the unknown propulsion as random-walk generalised forces; z [m]
+deck heave, roll, pitch [rad] and their rates w [m/s], p, q [rad/s].
+
+Planar dynamics (Fossen 2011, 3-DOF manoeuvring model, no offset of the centre of gravity):
+
+    M nu' + C(nu) nu + D(nu) nu = tau,  M = diag(m - X_udot, m - Y_vdot, Iz - N_rdot)
+    C(nu) nu = [-m22 v r, m11 u r, (m22 - m11) u v]
+    D(nu) nu = [(Xu + Xuu |u|) u, (Yv + Yvv |v|) v, (Nr + Nrr |r|) r]
+
+Vertical: heave, roll and pitch are mass-spring-dampers with hydrostatic restoring. The vessel
+parameters are this filter's own config (:class:`~curvitrack.prediction.config.UkfVesselModel`).
+
+All four sensors measure state components directly (pose: x, y, z, heading; GNSS: x, y, z; IMU:
+roll, pitch, p, q, r), so the unscented transform of the measurement equals the linear update and
+the filter uses :func:`~curvitrack.prediction.kalman.selected_update`; the unscented transform
+carries the nonlinear time update and the forecast (sigma points redrawn at every forecast step).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from curvitrack.geometry import wrap_to_pi
+from curvitrack.prediction.base import Array, PosePrediction, Predictor, grid_steps
+from curvitrack.prediction.config import Ukf3dConfig
+from curvitrack.prediction.kalman import selected_update
+from curvitrack.prediction.measurements import (
+    ImuMeasurement,
+    Measurement,
+    PoseMeasurement,
+    PositionMeasurement,
+)
+
+DIMENSION = 15
+HEADING = 2
+POSE_ROWS = np.array([0, 1, 9, 2])
+
+
+class Ukf3d(Predictor):
+    """The 3D UKF baseline on a Fossen 3-DOF vessel model plus heave / roll / pitch."""
+
+    method = "ukf3d"
+
+    def __init__(self, config: Ukf3dConfig | None = None) -> None:
+        super().__init__(config or Ukf3dConfig())
+        c = self.config
+        n = DIMENSION
+        lam = c.alpha**2 * (n + c.kappa) - n
+        if n + lam <= 0:
+            raise ValueError("Ukf3dConfig: alpha^2 (n + kappa) must be > 0")
+        self._spread = math.sqrt(n + lam)
+        self._wm = np.full(2 * n + 1, 0.5 / (n + lam))
+        self._wm[0] = lam / (n + lam)
+        self._wc = self._wm.copy()
+        self._wc[0] += 1.0 - c.alpha**2 + c.beta
+        std = [
+            c.position_noise, c.position_noise, c.heading_noise,
+            c.velocity_noise, c.velocity_noise, c.yaw_rate_noise,
+            c.force_noise, c.force_noise, c.moment_noise,
+            *[c.vertical_noise] * 3, *[c.vertical_rate_noise] * 3,
+        ]  # fmt: skip
+        self._noise_rate = np.diag(np.square(std))
+        noise = c.noise
+        self._measurement = {
+            "apriltag": (POSE_ROWS, 3, _pose_R(noise.apriltag)),
+            "uvdar": (POSE_ROWS, 3, _pose_R(noise.uvdar)),
+            "gnss": (
+                POSE_ROWS[:3], None,
+                np.diag([noise.gnss.position_std**2] * 2 + [noise.gnss.z_std**2]),
+            ),
+            "imu": (
+                np.array([10, 11, 13, 14, 5]), None,
+                np.diag([noise.imu.attitude_std**2] * 2 + [noise.imu.rate_std**2] * 3),
+            ),
+        }  # fmt: skip
+        v = c.vessel
+        self._m11 = v.mass + v.added_mass_surge
+        self._m22 = v.mass + v.added_mass_sway
+        self._m33 = v.yaw_inertia + v.added_mass_yaw
+
+    # ------------------------------------------------------------------ model
+    def _derivative(self, X: Array) -> Array:
+        """Time derivative of the state for sigma points in the columns of ``X`` (15, m)."""
+        v = self.config.vessel
+        _, _, psi, u, sway, r, fx, fy, fn, z, roll, pitch, w, p, q = X
+        c, s = np.cos(psi), np.sin(psi)
+        m11, m22, m33 = self._m11, self._m22, self._m33
+        dX = np.empty_like(X)
+        dX[0] = u * c - sway * s
+        dX[1] = u * s + sway * c
+        dX[2] = r
+        dX[3] = (
+            fx + m22 * sway * r - (v.damping_surge + v.damping_surge_quadratic * np.abs(u)) * u
+        ) / m11
+        dX[4] = (
+            fy - m11 * u * r - (v.damping_sway + v.damping_sway_quadratic * np.abs(sway)) * sway
+        ) / m22
+        dX[5] = (
+            fn - (m22 - m11) * u * sway - (v.damping_yaw + v.damping_yaw_quadratic * np.abs(r)) * r
+        ) / m33
+        dX[6:9] = 0.0
+        dX[9] = w
+        dX[10] = p
+        dX[11] = q
+        dX[12] = -(v.heave_stiffness * z + v.heave_damping * w) / v.mass
+        dX[13] = -(v.roll_stiffness * roll + v.roll_damping * p) / v.roll_inertia
+        dX[14] = -(v.pitch_stiffness * pitch + v.pitch_damping * q) / v.pitch_inertia
+        return dX
+
+    def _integrate(self, X: Array, dt: float) -> Array:
+        """Heun (RK2) steps of at most ``integration_step_s`` over ``dt`` seconds."""
+        n_sub = max(1, math.ceil(dt / self.config.integration_step_s - 1e-9))
+        h = dt / n_sub
+        for _ in range(n_sub):
+            k1 = self._derivative(X)
+            k2 = self._derivative(X + h * k1)
+            X = X + (0.5 * h) * (k1 + k2)
+        return X
+
+    def _unscented_step(self, x: Array, P: Array, dt: float) -> tuple[Array, Array]:
+        """Unscented time update over ``dt``: sigma points through the model, plus Q dt."""
+        root = _cholesky(P) * self._spread
+        sigma = np.concatenate((x[:, None], x[:, None] + root, x[:, None] - root), axis=1)
+        sigma = self._integrate(sigma, dt)
+        mean = sigma.dot(self._wm)
+        deviation = sigma - mean[:, None]
+        P_new = (deviation * self._wc).dot(deviation.T) + self._noise_rate * dt
+        return mean, P_new
+
+    # ------------------------------------------------------------------ filter
+    def _initial_state(self, pose: PoseMeasurement) -> tuple[Array, Array]:
+        c = self.config
+        x = np.zeros(DIMENSION)
+        x[POSE_ROWS] = pose.values()
+        R = self._measurement[pose.sensor][2]
+        std = np.array([
+            0.0, 0.0, 0.0,
+            c.initial_velocity_std, c.initial_velocity_std, c.initial_heading_rate_std,
+            c.initial_force_std, c.initial_force_std, c.initial_moment_std,
+            0.0, c.initial_attitude_std, c.initial_attitude_std,
+            c.initial_velocity_std, c.initial_attitude_rate_std, c.initial_attitude_rate_std,
+        ])  # fmt: skip
+        std[POSE_ROWS] = np.sqrt(np.diag(R))
+        return x, np.diag(std**2)
+
+    def _propagate(self, x: Array, P: Array, dt: float) -> tuple[Array, Array]:
+        if dt == 0.0:
+            return x, P
+        return self._unscented_step(x, P, dt)
+
+    def _correct(self, x: Array, P: Array, measurement: Measurement) -> tuple[Array, Array] | float:
+        rows, angle, R = self._measurement[measurement.sensor]
+        z = np.array(measurement.values())
+        result = selected_update(x, P, z, rows, R, self._threshold(len(z)), angle)
+        if isinstance(result, float):
+            return result
+        x_new, P_new, _ = result
+        if not -math.pi <= x_new[HEADING] < math.pi:
+            x_new[HEADING] = wrap_to_pi(x_new[HEADING])
+        return x_new, P_new
+
+    def _forecast(self, horizons: Array) -> PosePrediction:
+        step = self.config.forecast_step_s
+        n_steps, position = grid_steps(horizons, step)
+        x, P = self._x, self._P
+        means = np.empty((n_steps + 1, DIMENSION))
+        covariances = np.empty((n_steps + 1, 4, 4))
+        means[0], covariances[0] = x, P[np.ix_(POSE_ROWS, POSE_ROWS)]
+        for k in range(1, n_steps + 1):
+            x, P = self._unscented_step(x, P, step)
+            means[k], covariances[k] = x, P[np.ix_(POSE_ROWS, POSE_ROWS)]
+        low = np.minimum(position.astype(int), n_steps - 1)
+        frac = (position - low)[:, None]
+        state = means[low] * (1.0 - frac) + means[low + 1] * frac
+        covariance = (
+            covariances[low] * (1.0 - frac[:, :, None]) + covariances[low + 1] * frac[:, :, None]
+        )
+        pose = state[:, POSE_ROWS]
+        pose[:, 3] = wrap_to_pi(pose[:, 3])
+        psi, u, sway = state[:, 2], state[:, 3], state[:, 4]
+        velocity = np.column_stack((
+            u * np.cos(psi) - sway * np.sin(psi),
+            u * np.sin(psi) + sway * np.cos(psi),
+            state[:, 12],
+            state[:, 5],
+        ))  # fmt: skip
+        return PosePrediction(self.t + horizons, pose, velocity, covariance)
+
+
+def _pose_R(noise) -> Array:
+    return np.diag([noise.position_std**2] * 2 + [noise.z_std**2, noise.heading_std**2])
+
+
+def _cholesky(P: Array) -> Array:
+    """Lower Cholesky factor; a little diagonal jitter if rounding made P indefinite."""
+    try:
+        return np.linalg.cholesky(P)
+    except np.linalg.LinAlgError:
+        jitter = 1e-9 * max(float(np.trace(P)) / len(P), 1e-12)
+        return np.linalg.cholesky(0.5 * (P + P.T) + jitter * np.eye(len(P)))
