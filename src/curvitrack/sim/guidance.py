@@ -4,7 +4,7 @@ thrust allocation.
 Per control update (Fossen 2021, ch. 12.4, lookahead-based LOS steering)::
 
     chi_d   = gamma_p - atan(e / Delta)            desired course (e: cross-track, left +)
-    psi_d   = chi_d (- beta)                        optional: sideslip beta = atan2(v, u)
+    psi_d   = chi_d - beta_ss(kappa)               drift angle of the steady turn ahead
     r_d     = U kappa(s + U t_lead) + k_psi (psi_d - psi)         (clipped to +-max_yaw_rate)
     N       = damping(r_d) + m66 k_r (r_d - r)                    yaw moment [N m]
     X       = damping_surge(U_d) + m11 (k_u e_U + integral k_i e_U dt)   surge force [N]
@@ -54,11 +54,10 @@ class GuidanceConfig(Config):
         default=0.3, ge=0, description="speed loop integral gain k_i [1/s^2]"
     )
     compensate_sideslip: bool = Field(
-        default=False,
-        description="steer the course, not the heading (psi_d = chi_d - beta); off by default: "
-        "with the slow sway of the WAM-V sets (m / Yv ~ 2 s) feeding beta back made the heading "
-        "oscillate "
-        "after each triangle corner, and LOS removes the drift's cross-track offset anyway",
+        default=True,
+        description="steer the course, not the heading: psi_d = chi_d - beta with the drift angle "
+        "beta of the steady turn at the path curvature ahead (from the sway balance, not from the "
+        "measured sway: feeding the measured beta back made the heading oscillate)",
     )
 
 
@@ -117,10 +116,13 @@ class LosGuidance:
         # course and heading demand
         lookahead = max(c.lookahead_min, c.lookahead_time * ground_speed)
         course = loc.heading + self._lap_offset - math.atan(loc.cross_track / lookahead)
-        beta = math.atan2(v, u) if c.compensate_sideslip and u > 0.0 else 0.0
-        heading_error = course - beta - state.heading
         kappa = self.path.sample(loc.s + ground_speed * c.curvature_lead_time)[3]
-        r_d = ground_speed * kappa + c.heading_gain * heading_error
+        r_ff = ground_speed * kappa
+        beta = 0.0
+        if c.compensate_sideslip:
+            beta = math.atan2(self.model.steady_sway(self.speed, self.speed * kappa), self.speed)
+        heading_error = course - beta - state.heading
+        r_d = r_ff + c.heading_gain * heading_error
         r_d = min(max(r_d, -c.max_yaw_rate), c.max_yaw_rate)
         yaw_moment = self.model.yaw_moment_for_rate(r_d) + self._m66 * c.yaw_rate_gain * (r_d - r)
         # speed over ground, PI with feed-forward from the straight-line damping balance

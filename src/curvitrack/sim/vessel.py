@@ -168,6 +168,15 @@ class VesselModel:
         p = self.params
         return (p.yaw_linear + p.yaw_quadratic * abs(yaw_rate)) * yaw_rate
 
+    def steady_sway(self, surge: float, yaw_rate: float) -> float:
+        """Sway velocity [m/s] of a steady turn: Yv v + Yvv |v| v = -(m + a11) u r (sway balance).
+
+        Negative (outward) for a left turn at forward speed; 0 without Coriolis forces.
+        """
+        p = self.params
+        force = -self._c_sway * surge * yaw_rate
+        return math.copysign(steady_speed(abs(force), p.sway_linear, p.sway_quadratic), force)
+
     def max_straight_speed(self) -> float:
         """Steady straight speed [m/s] at full forward thrust on both thrusters."""
         return self.params.max_straight_speed()
