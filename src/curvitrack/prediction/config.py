@@ -19,7 +19,6 @@ import math
 from pydantic import Field, field_validator, model_validator
 
 from curvitrack.configbase import Config
-from curvitrack.errors import InputError
 from curvitrack.prediction.measurements import POSE_SENSORS, SENSOR_NAMES
 
 TUNING_NOTE = "untuned engineering guesses; run `curvitrack tune` (see docs/prediction.md) to refit"
@@ -44,22 +43,24 @@ class ImuNoise(Config):
     """Noise of the vessel's IMU attitude and rate outputs (one standard deviation)."""
 
     attitude_std: float = Field(gt=0, description="roll and pitch noise [rad]")
+    heading_std: float = Field(gt=0, description="heading noise [rad]")
     rate_std: float = Field(gt=0, description="angular rate noise [rad/s]")
 
 
 class MeasurementNoise(Config):
-    """Noise the filters assume for each sensor.
+    """Noise the filters assume for each sensor (fixed; the sensors' own noise grows with range).
 
-    Sources: AprilTag from DESIGN.md's rendered-tag measurement (median 0.6-2.4 cm at 3-8 m,
-    rotation 0.5-3.6 deg); UVDAR an order of magnitude worse (Walter et al., UVDAR relative
-    localisation, decimetre-level errors at 5-10 m); GNSS a standard single-antenna receiver
-    (~0.5 m horizontal); IMU a MEMS unit with an attitude filter.
+    Values follow the simulated sensors' documented models (docs/sensors.md,
+    ``curvitrack.sim.sensor_config``) at a typical 5 m camera-to-deck range: AprilTag
+    sigma(d) = 1.9 mm + 0.2 mm/m^2 d^2 (fit to DESIGN.md's rendered-tag errors) and heading about
+    2 deg; UVDAR decimetre noise and 5 deg; GNSS RTK-fixed (2 cm horizontal, 3 cm vertical); IMU a
+    MEMS AHRS (0.5 deg roll/pitch, 2 deg heading, 0.005 rad/s rates).
     """
 
-    apriltag: PoseNoise = PoseNoise(position_std=0.03, z_std=0.03, heading_std=0.03)
-    uvdar: PoseNoise = PoseNoise(position_std=0.3, z_std=0.3, heading_std=0.15)
-    gnss: PositionNoise = PositionNoise(position_std=0.5, z_std=1.0)
-    imu: ImuNoise = ImuNoise(attitude_std=0.01, rate_std=0.01)
+    apriltag: PoseNoise = PoseNoise(position_std=0.01, z_std=0.01, heading_std=0.04)
+    uvdar: PoseNoise = PoseNoise(position_std=0.18, z_std=0.18, heading_std=0.1)
+    gnss: PositionNoise = PositionNoise(position_std=0.02, z_std=0.03)
+    imu: ImuNoise = ImuNoise(attitude_std=0.0087, heading_std=0.035, rate_std=0.005)
 
 
 class FilterConfig(Config):
@@ -273,10 +274,3 @@ class HeaveConfig(Config):
         if self.max_frequency_hz >= self.resample_rate_hz / 2:
             raise ValueError("max_frequency_hz must be below the Nyquist rate resample_rate_hz / 2")
         return self
-
-
-def check_sensors(config: FilterConfig, supported: tuple[str, ...], method: str) -> None:
-    """Raise InputError when ``config.sensors`` asks for a sensor the method cannot fuse."""
-    bad = [name for name in config.sensors if name not in supported]
-    if bad:
-        raise InputError(f"{method} cannot fuse {bad}; it supports {', '.join(supported)}")

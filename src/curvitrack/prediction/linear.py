@@ -33,7 +33,7 @@ class LinearPredictor(Predictor):
     positional: ClassVar[int]
     #: state indices of x, y, z, heading.
     pose_rows: ClassVar[tuple[int, int, int, int]]
-    #: state indices of the IMU's roll, pitch, roll rate, pitch rate, yaw rate (None: no IMU).
+    #: state indices of the IMU's roll, pitch, heading and their rates (None: no IMU).
     imu_rows: ClassVar[tuple[int, ...] | None] = None
 
     def __init__(self, config: FilterConfig) -> None:
@@ -50,7 +50,7 @@ class LinearPredictor(Predictor):
             PositionMeasurement: (_as_rows(self.pose_rows[:3]), None),
         }
         if self.imu_rows is not None:
-            self._rows[ImuMeasurement] = (np.array(self.imu_rows), None)
+            self._rows[ImuMeasurement] = (np.array(self.imu_rows), 2)
         noise = config.noise
         self._R = {}
         for sensor in config.sensors:
@@ -60,7 +60,8 @@ class LinearPredictor(Predictor):
             elif sensor == "gnss":
                 std = [noise.gnss.position_std, noise.gnss.position_std, noise.gnss.z_std]
             else:
-                std = [noise.imu.attitude_std] * 2 + [noise.imu.rate_std] * 3
+                imu = noise.imu
+                std = [imu.attitude_std, imu.attitude_std, imu.heading_std] + [imu.rate_std] * 3
             self._R[sensor] = np.diag(np.square(std))
 
     @abstractmethod

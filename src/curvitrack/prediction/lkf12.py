@@ -4,7 +4,7 @@ Point-mass kinematics in six degrees of freedom with constant velocity: state
 ``[x, y, z, roll, pitch, heading, vx, vy, vz, roll_rate, pitch_rate, heading_rate]`` (world
 frame ENU; angles [rad], rates [rad/s]), transition ``A = [[I6, dt I6], [0, I6]]``, process noise
 a diagonal random walk. It fuses deck poses (AprilTag, UVDAR), GNSS position and the vessel IMU
-(roll, pitch, body rates taken as the Euler-angle rates: small roll and pitch). Its predictions are
+(roll, pitch, heading and their rates). Its predictions are
 straight lines along the current velocity.
 """
 
@@ -25,7 +25,7 @@ class Lkf12(LinearPredictor):
     method = "lkf12"
     positional = 6
     pose_rows = (0, 1, 2, 5)
-    imu_rows = (3, 4, 9, 10, 11)
+    imu_rows = (3, 4, 5, 9, 10, 11)
 
     def __init__(self, config: Lkf12Config | None = None) -> None:
         super().__init__(config or Lkf12Config())

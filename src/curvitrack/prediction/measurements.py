@@ -51,19 +51,28 @@ class PositionMeasurement:
 
 @dataclass(frozen=True, slots=True)
 class ImuMeasurement:
-    """Vessel IMU: roll, pitch [rad] and body angular rates [rad/s] (x forward, y left, z up)."""
+    """Vessel IMU/AHRS: roll, pitch, heading [rad] (ZYX Euler angles, heading CCW from east) and
+    the time derivatives of those angles [rad/s]."""
 
     t: float
     roll: float
     pitch: float
+    heading: float
     roll_rate: float
     pitch_rate: float
-    yaw_rate: float
+    heading_rate: float
     sensor: str = "imu"
     t_received: float | None = None
 
     def values(self) -> tuple[float, ...]:
-        return (self.roll, self.pitch, self.roll_rate, self.pitch_rate, self.yaw_rate)
+        return (
+            self.roll,
+            self.pitch,
+            self.heading,
+            self.roll_rate,
+            self.pitch_rate,
+            self.heading_rate,
+        )
 
 
 Measurement = PoseMeasurement | PositionMeasurement | ImuMeasurement

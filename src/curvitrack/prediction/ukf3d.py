@@ -18,9 +18,10 @@ Vertical: heave, roll and pitch are mass-spring-dampers with hydrostatic restori
 parameters are this filter's own config (:class:`~curvitrack.prediction.config.UkfVesselModel`).
 
 All four sensors measure state components directly (pose: x, y, z, heading; GNSS: x, y, z; IMU:
-roll, pitch, p, q, r), so the unscented transform of the measurement equals the linear update and
-the filter uses :func:`~curvitrack.prediction.kalman.selected_update`; the unscented transform
-carries the nonlinear time update and the forecast (sigma points redrawn at every forecast step).
+roll, pitch, heading and their rates taken as p, q, r for small roll and pitch), so the unscented
+transform of the measurement equals the linear update and the filter uses
+:func:`~curvitrack.prediction.kalman.selected_update`; the unscented transform carries the
+nonlinear time update and the forecast (sigma points redrawn at every forecast step).
 """
 
 from __future__ import annotations
@@ -34,10 +35,8 @@ from curvitrack.prediction.base import Array, PosePrediction, Predictor, grid_st
 from curvitrack.prediction.config import Ukf3dConfig
 from curvitrack.prediction.kalman import selected_update
 from curvitrack.prediction.measurements import (
-    ImuMeasurement,
     Measurement,
     PoseMeasurement,
-    PositionMeasurement,
 )
 
 DIMENSION = 15
@@ -70,6 +69,7 @@ class Ukf3d(Predictor):
         ]  # fmt: skip
         self._noise_rate = np.diag(np.square(std))
         noise = c.noise
+        imu = noise.imu
         self._measurement = {
             "apriltag": (POSE_ROWS, 3, _pose_R(noise.apriltag)),
             "uvdar": (POSE_ROWS, 3, _pose_R(noise.uvdar)),
@@ -78,8 +78,10 @@ class Ukf3d(Predictor):
                 np.diag([noise.gnss.position_std**2] * 2 + [noise.gnss.z_std**2]),
             ),
             "imu": (
-                np.array([10, 11, 13, 14, 5]), None,
-                np.diag([noise.imu.attitude_std**2] * 2 + [noise.imu.rate_std**2] * 3),
+                np.array([10, 11, 2, 13, 14, 5]), 2,
+                np.diag(np.square(
+                    [imu.attitude_std, imu.attitude_std, imu.heading_std] + [imu.rate_std] * 3
+                )),
             ),
         }  # fmt: skip
         v = c.vessel
