@@ -5,7 +5,8 @@ Three stages, as in the MRS UAV System with a Pixhawk:
 1. :class:`ReferenceTracker` (100 Hz): turns the MPC's velocity and heading-rate reference
    (world ENU, >= 20 Hz) into a smooth full-state reference chi = (position, velocity,
    acceleration, heading, heading rate) whose speed, acceleration and jerk respect one MRS
-   constraint set (:class:`~curvitrack.sim.quadrotor_config.ReferenceLimits`). The velocity
+   constraint set (:class:`~curvitrack.control.constraints.ConstraintSet`; the horizontal limits
+   bound the norm of the xy vectors, as MRS does). The velocity
    target is integrated into a position reference. With no reference for ``hover_timeout``
    (0.5 s) the target becomes zero: the UAV stops within the limits and holds position.
 2. :class:`SE3Controller` (100 Hz): the geometric controller of Lee, Leok and McClamroch (2010),
@@ -30,13 +31,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.control.constraints import ConstraintSet, constraint_set
 from curvitrack.errors import InputError
 from curvitrack.geometry import wrap_to_pi
 from curvitrack.sim.quadrotor import QuadrotorState
 from curvitrack.sim.quadrotor_config import (
     ControllerConfig,
     QuadrotorConfig,
-    ReferenceLimits,
     TrackerConfig,
     UAVSimConfig,
 )
@@ -98,7 +99,7 @@ class ReferenceTracker:
     Call :meth:`reset` with the UAV's state before the first :meth:`step`.
     """
 
-    def __init__(self, config: TrackerConfig, limits: ReferenceLimits) -> None:
+    def __init__(self, config: TrackerConfig, limits: ConstraintSet) -> None:
         self.config = config
         self.limits = limits
         self._position = [0.0, 0.0, 0.0]
@@ -114,9 +115,9 @@ class ReferenceTracker:
         lim = self.limits
         vx, vy, vz = (float(v) for v in velocity)
         speed = math.hypot(vx, vy)
-        if speed > lim.horizontal_speed:
-            vx, vy = vx * lim.horizontal_speed / speed, vy * lim.horizontal_speed / speed
-        vz = _clip(vz, -lim.vertical_speed, lim.vertical_speed)
+        if speed > lim.horizontal.speed:
+            vx, vy = vx * lim.horizontal.speed / speed, vy * lim.horizontal.speed / speed
+        vz = _clip(vz, -lim.vertical.speed, lim.vertical.speed)
         self._position = [float(p) for p in position]
         self._velocity = [vx, vy, vz]
         self._acceleration = [0.0, 0.0, 0.0]
@@ -131,18 +132,18 @@ class ReferenceTracker:
         lim, cfg = self.limits, self.config
         tx, ty, tz = velocity_target
         speed = math.hypot(tx, ty)
-        if speed > lim.horizontal_speed:
-            tx, ty = tx * lim.horizontal_speed / speed, ty * lim.horizontal_speed / speed
-        tz = _clip(tz, -lim.vertical_speed, lim.vertical_speed)
-        rate_target = _clip(heading_rate_target, -lim.heading_speed, lim.heading_speed)
+        if speed > lim.horizontal.speed:
+            tx, ty = tx * lim.horizontal.speed / speed, ty * lim.horizontal.speed / speed
+        tz = _clip(tz, -lim.vertical.speed, lim.vertical.speed)
+        rate_target = _clip(heading_rate_target, -lim.heading.speed, lim.heading.speed)
         gain, braking = cfg.acceleration_gain, cfg.braking_jerk_fraction
         v, a = self._velocity, self._acceleration
-        jxy = shape_jerk(v[:2], a[:2], (tx, ty), lim.horizontal_acceleration,
-                         lim.horizontal_jerk, gain, braking)
-        (jz,) = shape_jerk(v[2:], a[2:], (tz,), lim.vertical_acceleration,
-                           lim.vertical_jerk, gain, braking)
+        jxy = shape_jerk(v[:2], a[:2], (tx, ty), lim.horizontal.acceleration,
+                         lim.horizontal.jerk, gain, braking)
+        (jz,) = shape_jerk(v[2:], a[2:], (tz,), lim.vertical.acceleration,
+                           lim.vertical.jerk, gain, braking)
         (jh,) = shape_jerk((self._heading_rate,), (self._heading_acceleration,), (rate_target,),
-                           lim.heading_acceleration, lim.heading_jerk, gain, braking)
+                           lim.heading.acceleration, lim.heading.jerk, gain, braking)
         jx, jy = jxy
         px, py, pz = self._position
         vx, vy, vz = v
@@ -152,9 +153,9 @@ class ReferenceTracker:
                           pz + dt * vz + dt2 * az + dt3 * jz]
         vx, vy, vz = vx + dt * ax + dt2 * jx, vy + dt * ay + dt2 * jy, vz + dt * az + dt2 * jz
         speed = math.hypot(vx, vy)
-        if speed > lim.horizontal_speed:
-            vx, vy = vx * lim.horizontal_speed / speed, vy * lim.horizontal_speed / speed
-        vz = _clip(vz, -lim.vertical_speed, lim.vertical_speed)
+        if speed > lim.horizontal.speed:
+            vx, vy = vx * lim.horizontal.speed / speed, vy * lim.horizontal.speed / speed
+        vz = _clip(vz, -lim.vertical.speed, lim.vertical.speed)
         self._velocity = [vx, vy, vz]
         self._acceleration = [ax + dt * jx, ay + dt * jy, az + dt * jz]
         self._jerk = [jx, jy, jz]
@@ -164,7 +165,7 @@ class ReferenceTracker:
             heading = float(wrap_to_pi(heading))
         self._heading = heading
         rate += dt * rate_acc + dt2 * jh
-        self._heading_rate = _clip(rate, -lim.heading_speed, lim.heading_speed)
+        self._heading_rate = _clip(rate, -lim.heading.speed, lim.heading.speed)
         self._heading_acceleration = rate_acc + dt * jh
 
     def flat(self) -> tuple[list[float], list[float], list[float], list[float], float, float]:
@@ -334,14 +335,14 @@ class InnerLoop:
 
     Args:
         config: the UAV's configs (the controller's model of the vehicle is ``config.quadrotor``).
-        limits: the constraint set the reference respects.
+        limits: the constraint set the reference respects (default: MRS "fast").
     """
 
     def __init__(
-        self, config: UAVSimConfig | None = None, limits: ReferenceLimits | None = None
+        self, config: UAVSimConfig | None = None, limits: ConstraintSet | None = None
     ) -> None:
         self.config = config or UAVSimConfig()
-        self.limits = limits or ReferenceLimits()
+        self.limits = limits or constraint_set("fast")
         self.tracker = ReferenceTracker(self.config.tracker, self.limits)
         self.controller = SE3Controller(self.config.controller, self.config.quadrotor)
         self.rate_controller = RateController(self.config.controller, self.config.quadrotor)

@@ -4,13 +4,13 @@ Units are SI; every field's description gives its unit and source. Where the pap
 (it states only "a T650 quadrotor frame weighing 3.6 kg" with a Garmin LiDAR, section "Results"),
 the value is an assumption for a T650-class frame and is marked "assumed".
 
+The reference tracker's limits are not here: it takes a
+:class:`curvitrack.control.constraints.ConstraintSet` (the MRS slow / medium / fast sets), the same
+type the MPC uses.
+
 Configs:
 
 * :class:`QuadrotorConfig`: the rigid-body plant (mass, inertia, arm, motors, drag, gravity).
-* :class:`ReferenceLimits`: one constraint set of the MRS UAV System (speed / acceleration / jerk,
-  horizontal, vertical and heading). The numbers of the slow / medium / fast sets
-  (mrs_uav_managers constraints.yaml, DESIGN.md) belong to :mod:`curvitrack.control`; this model
-  only takes the numbers, so the inner loop does not depend on the controller package.
 * :class:`TrackerConfig`: the reference tracker (hover timeout, shaping gains).
 * :class:`ControllerConfig`: the SE(3) position/attitude controller and the attitude-rate loop.
 * :class:`UAVSimConfig`: all of the above plus the plant's integration step.
@@ -79,24 +79,6 @@ class QuadrotorConfig(Config):
         return 4.0 * self.min_motor_thrust
 
 
-class ReferenceLimits(Config):
-    """One MRS constraint set: limits of the smooth reference the tracker generates.
-
-    Vertical limits are symmetric (ascending = descending). Defaults are the 'fast' set of the
-    MRS UAV System (mrs_uav_managers constraints.yaml, as quoted in DESIGN.md).
-    """
-
-    horizontal_speed: float = Field(8.0, gt=0, description="[m/s] norm of the horizontal velocity")
-    horizontal_acceleration: float = Field(4.0, gt=0, description="[m/s^2] horizontal norm")
-    horizontal_jerk: float = Field(60.0, gt=0, description="[m/s^3] horizontal norm")
-    vertical_speed: float = Field(4.0, gt=0, description="[m/s] |vz|")
-    vertical_acceleration: float = Field(2.0, gt=0, description="[m/s^2] |az|")
-    vertical_jerk: float = Field(60.0, gt=0, description="[m/s^3] |jz|")
-    heading_speed: float = Field(2.0, gt=0, description="[rad/s] |heading rate|")
-    heading_acceleration: float = Field(2.0, gt=0, description="[rad/s^2]")
-    heading_jerk: float = Field(40.0, gt=0, description="[rad/s^3]")
-
-
 class TrackerConfig(Config):
     """The reference tracker that turns velocity + heading-rate references into a full state."""
 
@@ -128,7 +110,7 @@ class ControllerConfig(Config):
     kv_xy: float = Field(3.0, ge=0, description="[1/s] horizontal velocity gain")
     kv_z: float = Field(3.5, ge=0, description="[1/s] vertical velocity gain")
     ki_xy: float = Field(0.3, ge=0, description="[1/s^3] horizontal integral gain (world frame)")
-    ki_z: float = Field(0.5, ge=0, description="[1/s^3] vertical integral gain (world frame)")
+    ki_z: float = Field(2.0, ge=0, description="[1/s^3] vertical integral gain (world frame)")
     integral_limit: float = Field(
         2.0, ge=0, description="[m/s^2] anti-windup clamp of each integral acceleration"
     )
@@ -141,7 +123,11 @@ class ControllerConfig(Config):
     min_vertical_thrust_fraction: float = Field(
         0.2, gt=0, lt=1, description="[-] lower bound on the vertical thrust, times m g"
     )
-    max_body_rate_xy: float = Field(6.0, gt=0, description="[rad/s] roll/pitch rate command")
+    max_body_rate_xy: float = Field(
+        3.0, gt=0,
+        description="[rad/s] roll/pitch rate command; assumed, at 6 rad/s the tilt overshoots the "
+        "tilt limit by ~6 deg when the force saturates",
+    )
     max_body_rate_z: float = Field(3.0, gt=0, description="[rad/s] yaw rate command")
     rate_gain_xy: float = Field(
         16.0, gt=0,

@@ -15,10 +15,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from curvitrack.configbase import require_finite
+from curvitrack.control.constraints import ConstraintSet
 from curvitrack.errors import InputError
 from curvitrack.sim.inner_loop import FullStateReference, InnerLoop
 from curvitrack.sim.quadrotor import Quadrotor, QuadrotorState
-from curvitrack.sim.quadrotor_config import ReferenceLimits, UAVSimConfig
+from curvitrack.sim.quadrotor_config import UAVSimConfig
 
 
 class UAVSimulator:
@@ -26,13 +27,13 @@ class UAVSimulator:
 
     Args:
         config: plant, tracker and controller configs (defaults: T650 class, 3.6 kg).
-        limits: the constraint set of the reference tracker (default: MRS 'fast' numbers).
+        limits: the constraint set of the reference tracker (default: the MRS 'fast' set).
         initial_position: [m] (3,), world ENU; the UAV starts level, at rest, at hover thrust.
         initial_heading: [rad].
     """
 
     def __init__(
-        self, config: UAVSimConfig | None = None, limits: ReferenceLimits | None = None,
+        self, config: UAVSimConfig | None = None, limits: ConstraintSet | None = None,
         initial_position: ArrayLike = (0.0, 0.0, 0.0), initial_heading: float = 0.0,
     ) -> None:
         self.config = config or UAVSimConfig()
