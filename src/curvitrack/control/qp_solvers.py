@@ -146,7 +146,7 @@ class OsqpBackend:
             self._solver.update(q=f, l=lower, u=upper, Px=self._upper_triangle(H).data)
 
     def solve(self) -> QPSolution:
-        result = self._solver.solve()
+        result = self._solver.solve(raise_error=False)
         status_text = str(result.info.status)
         ok = (
             result.info.status_val in (1, 2)

@@ -1,0 +1,298 @@
+import math
+
+import numpy as np
+import pytest
+import quadprog
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from curvitrack.configbase import build_config
+from curvitrack.control import (
+    MRS_CONSTRAINT_SETS,
+    ConstraintSet,
+    LandingMPC,
+    MPCConfig,
+    TripleIntegratorModel,
+    reference_from_prediction,
+)
+from curvitrack.errors import InputError
+
+MP, MC = 100, 40
+MPCS = {name: LandingMPC(MPCConfig(constraints=name)) for name in MRS_CONSTRAINT_SETS}
+LOOSE = ConstraintSet.model_validate(
+    {
+        kind: {"speed": 1e6, "acceleration": 1e6, "jerk": 1e6}
+        for kind in ("horizontal", "vertical", "heading")
+    }
+)
+
+
+def dense_oracle(mpc: LandingMPC, state, reference, previous_input):
+    """The MPC's QP built independently from model rollouts (no condensed code): returns
+    (H, g, G, free): J1 = 0.5 U'HU + g'U + const, U = inputs.ravel() (Mc*4), states = free + G U."""
+    model = TripleIntegratorModel(mpc.config.dt_p)
+    free = model.rollout(state, np.zeros((MC, 4)), MP).ravel()
+    columns = []
+    for k in range(MC * 4):
+        unit = np.zeros(MC * 4)
+        unit[k] = 1.0
+        columns.append(model.rollout(np.zeros(12), unit.reshape(MC, 4), MP).ravel())
+    G = np.array(columns).T
+    weights = np.tile(np.concatenate(mpc.config.state_weights.per_axis()), MP)
+    t = np.tile(mpc.config.input_change_weights.per_axis(), MC)
+    difference = np.eye(MC * 4) - np.eye(MC * 4, k=-4)
+    anchor = np.zeros(MC * 4)
+    anchor[:4] = previous_input
+    H = 2.0 * (G.T * weights) @ G + 2.0 * (difference.T * t) @ difference
+    g = 2.0 * (G.T * weights) @ (free - reference.ravel()) - 2.0 * (difference.T * t) @ anchor
+    return H, g, G, free
+
+
+def random_problem(draw_rng: np.random.Generator, limits: ConstraintSet):
+    speed, acc, _ = limits.per_axis()
+    state = np.zeros(12)
+    state[0::3] = draw_rng.uniform(-20, 20, 4) * np.array([1, 1, 1, 0.1])
+    state[1::3] = draw_rng.uniform(-0.5, 0.5, 4) * speed
+    state[2::3] = draw_rng.uniform(-0.5, 0.5, 4) * acc
+    reference = np.zeros((MP, 12))
+    reference[:, 0::3] = state[0::3] + draw_rng.uniform(-30, 30, 4) * np.array([1, 1, 1, 0.05])
+    reference[:, 1::3] = draw_rng.uniform(-2, 2, 4) * speed
+    return state, reference
+
+
+def test_without_active_constraints_the_solution_is_the_least_squares_solution():
+    mpc = LandingMPC(MPCConfig(constraints=LOOSE))
+    rng = np.random.default_rng(1)
+    state, reference = random_problem(rng, MRS_CONSTRAINT_SETS["fast"])
+    result = mpc.solve(state, reference)
+    H, g, _, _ = dense_oracle(mpc, state, reference, result.previous_input)
+    expected = np.linalg.solve(H, -g).reshape(MC, 4)
+    assert result.status == "optimal"
+    np.testing.assert_allclose(
+        result.inputs, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max()
+    )
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.sampled_from(sorted(MRS_CONSTRAINT_SETS)), st.integers(0, 2**32 - 1))
+def test_random_problems_satisfy_every_bound_and_states_are_a_rollout(name, seed):
+    mpc = MPCS[name]
+    mpc.reset()
+    limits = MRS_CONSTRAINT_SETS[name]
+    state, reference = random_problem(np.random.default_rng(seed), limits)
+    result = mpc.solve(state, reference)
+    assert result.status == "optimal"
+    speed, acc, jerk = limits.per_axis()
+    tol = 1e-6
+    assert np.all(np.abs(result.inputs) <= jerk + tol)
+    assert np.all(np.abs(result.states[:, 1::3]) <= speed + tol)
+    assert np.all(np.abs(result.states[:, 2::3]) <= acc + tol)
+    assert result.max_violation <= tol
+    rollout = mpc.model.rollout(state, result.inputs, MP)
+    np.testing.assert_allclose(result.states, rollout, rtol=1e-9, atol=1e-8)
+    look = mpc.config.command_lookahead_steps - 1
+    np.testing.assert_array_equal(result.velocity_command, result.states[look, [1, 4, 7]])
+    assert result.heading_rate_command == result.states[look, 10]
+
+
+def test_constrained_solution_matches_dense_quadprog_oracle_and_osqp():
+    name = "medium"
+    rng = np.random.default_rng(7)
+    state, reference = random_problem(rng, MRS_CONSTRAINT_SETS[name])
+    mpc = MPCS[name]
+    mpc.reset()
+    result = mpc.solve(state, reference)
+    H, g, G, free = dense_oracle(mpc, state, reference, result.previous_input)
+    speed, acc, jerk = MRS_CONSTRAINT_SETS[name].per_axis()
+    vel_rows = np.concatenate([np.arange(m * 12 + 1, m * 12 + 12, 3) for m in range(MP)])
+    acc_rows = vel_rows + 1
+    bound_v, bound_a = np.tile(speed, MP), np.tile(acc, MP)
+    eye = np.eye(MC * 4)
+    C = np.vstack([eye, -eye, G[vel_rows], -G[vel_rows], G[acc_rows], -G[acc_rows]])
+    b = np.concatenate(
+        [
+            -np.tile(jerk, MC),
+            -np.tile(jerk, MC),
+            -bound_v - free[vel_rows],
+            -bound_v + free[vel_rows],
+            -bound_a - free[acc_rows],
+            -bound_a + free[acc_rows],
+        ]
+    )
+    oracle = quadprog.solve_qp(H, -g, C.T, b)[0].reshape(MC, 4)
+    assert result.max_violation > -1.0  # a real number
+    active = np.sum(np.abs(C @ result.inputs.ravel() - b) < 1e-6)
+    assert active > 0, "the test problem should have active constraints"
+    np.testing.assert_allclose(result.inputs[0], oracle[0], atol=1e-4)
+    osqp_mpc = LandingMPC(
+        MPCConfig(constraints=name, solver="osqp", osqp_eps=1e-7, solver_time_limit_s=10.0)
+    )
+    other = osqp_mpc.solve(state, reference)
+    assert other.status == "optimal"
+    np.testing.assert_allclose(other.inputs[0], result.inputs[0], atol=1e-3)
+
+
+def test_cost_of_the_solution_is_not_above_feasible_perturbations():
+    name = "fast"
+    mpc = MPCS[name]
+    mpc.reset()
+    rng = np.random.default_rng(3)
+    state, reference = random_problem(rng, MRS_CONSTRAINT_SETS[name])
+    result = mpc.solve(state, reference)
+    best = mpc.cost(state, reference, result.inputs, previous_input=result.previous_input)
+    speed, acc, jerk = MRS_CONSTRAINT_SETS[name].per_axis()
+    compared = 0
+    # The feasible set is convex: points between the solution and another feasible input sequence
+    # (zero jerk, or a random one that passes the check) are feasible perturbations.
+    others = [np.zeros_like(result.inputs)] + [
+        rng.uniform(-1, 1, result.inputs.shape) * jerk for _ in range(30)
+    ]
+    for other in others:
+        for fraction in (1e-3, 1e-2, 1e-1, 0.5, 1.0):
+            candidate = (1.0 - fraction) * result.inputs + fraction * other
+            states = mpc.model.rollout(state, candidate, MP)
+            feasible = np.all(np.abs(states[:, 1::3]) <= speed) and np.all(
+                np.abs(states[:, 2::3]) <= acc
+            )
+            if feasible:
+                compared += 1
+                cost = mpc.cost(state, reference, candidate, previous_input=result.previous_input)
+                assert cost >= best - 1e-9 * abs(best)
+    assert compared >= 10
+
+
+def test_move_blocking_holds_the_last_input():
+    mpc = MPCS["fast"]
+    mpc.reset()
+    state, reference = random_problem(np.random.default_rng(11), MRS_CONSTRAINT_SETS["fast"])
+    result = mpc.solve(state, reference)
+    assert result.inputs.shape == (MC, 4) and result.states.shape == (MP, 12)
+    steps = np.diff(result.states[MC - 1 :, 2::3], axis=0)  # acceleration increments after Mc
+    np.testing.assert_allclose(steps, np.tile(result.inputs[-1] * 0.01, (MP - MC, 1)), atol=1e-12)
+
+
+def test_heading_reference_across_pi_turns_the_short_way():
+    mpc = MPCS["fast"]
+    mpc.reset()
+    state = np.zeros(12)
+    state[9] = 3.0
+    reference = np.zeros((MP, 12))
+    reference[:, 9] = -3.0  # 0.283 rad counter-clockwise of 3.0, not 6 rad clockwise
+    result = mpc.solve(state, reference)
+    assert result.heading_rate_command > 0.0
+    final = result.states[-1, 9]
+    assert 3.0 < final < 2 * math.pi - 3.0 + 1e-6
+
+
+def test_stationary_reference_5_m_away_is_approached():
+    mpc = LandingMPC(MPCConfig(constraints="fast"))
+    state = np.zeros(12)
+    state[6] = 3.0
+    reference = np.zeros((MP, 12))
+    reference[:, 0], reference[:, 6] = 5.0, 3.0
+    first = mpc.solve(state, reference)
+    assert first.velocity_command[0] > 0.0
+    assert abs(first.velocity_command[1]) < 1e-9 and abs(first.velocity_command[2]) < 1e-9
+    for _ in range(100):  # 5 s at 20 Hz, plant = model
+        state = mpc.solve(state, reference).states[4]
+    assert abs(state[0] - 5.0) < 0.05 and abs(state[1]) < 0.05
+
+
+def test_landing_term_makes_the_uav_match_the_deck_vertical_velocity():
+    deck_vz = np.full(MP, 0.4)
+    deck_z = 0.4 * np.arange(1, MP + 1) * 0.01
+    state = np.zeros(12)
+    state[6] = 0.6  # 0.6 m above the deck: inside the waiting region, f ~ 1
+    reference = np.zeros((MP, 12))
+    reference[:, 6] = deck_z  # J1 pulls the UAV down onto the deck
+    errors = {}
+    for with_j2 in (False, True):
+        mpc = LandingMPC(MPCConfig(constraints="fast"))
+        deck = (deck_z, deck_vz) if with_j2 else (None, None)
+        result = mpc.solve(state, reference, *deck)
+        result = mpc.solve(state, reference, *deck)  # heights from the previous solution
+        errors[with_j2] = np.abs(result.states[:, 7] - deck_vz).mean()
+    assert errors[True] < 0.5 * errors[False]
+
+
+def test_infeasible_initial_state_still_gets_a_relaxed_solution():
+    mpc = MPCS["fast"]
+    mpc.reset()
+    state = np.zeros(12)
+    state[1], state[2] = 10.0, 4.0  # above the 8 m/s bound and still accelerating
+    result = mpc.solve(state, np.zeros((MP, 12)))
+    assert result.status == "relaxed"
+    assert np.all(np.isfinite(result.inputs)) and np.all(np.abs(result.inputs) <= 60.0 + 1e-9)
+    assert result.states[-1, 1] < 8.0 + 1e-6  # back within the bound by the end of the horizon
+    np.testing.assert_allclose(
+        result.states, mpc.model.rollout(state, result.inputs, MP), atol=1e-8
+    )
+
+
+def test_solver_failure_returns_a_finite_braking_command():
+    mpc = LandingMPC(MPCConfig(constraints="fast", daqp_iter_limit=1))
+    state = np.zeros(12)
+    state[1], state[4], state[7] = 6.0, -3.0, 1.0
+    reference = np.zeros((MP, 12))
+    reference[:, 0] = 30.0
+    result = mpc.solve(state, reference)
+    assert result.is_fallback and "iteration limit" in result.status
+    assert np.all(np.isfinite(result.states)) and np.all(np.isfinite(result.velocity_command))
+    speed_now = np.abs(state[[1, 4, 7]])
+    assert np.all(np.abs(result.velocity_command) <= speed_now + 1e-12)  # braking, not speeding up
+    assert result.max_violation <= 1e-9
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        ((np.full(11, 0.0), np.zeros((MP, 12))), r"state must have shape \(12,\)"),
+        (
+            (np.array([0, 0, 0, np.nan, 0, 0, 0, 0, 0, 0, 0, 0.0]), np.zeros((MP, 12))),
+            r"state\[3\]",
+        ),
+        ((np.zeros(12), np.zeros((MP - 1, 12))), "reference must have shape"),
+        ((np.zeros(12), np.where(np.eye(MP, 12, k=5) > 0, np.inf, 0.0)), r"reference\[\(0, 5\)\]"),
+    ],
+)
+def test_bad_input_names_argument_and_index(args, message):
+    with pytest.raises(ValueError, match=message):
+        MPCS["fast"].solve(*args)
+
+
+def test_deck_arguments_come_together_and_are_checked():
+    mpc = MPCS["fast"]
+    with pytest.raises(ValueError, match="together"):
+        mpc.solve(np.zeros(12), np.zeros((MP, 12)), deck_z=np.zeros(MP))
+    deck_vz = np.zeros(MP)
+    deck_vz[17] = np.nan
+    with pytest.raises(ValueError, match=r"deck_vz\[17\]"):
+        mpc.solve(np.zeros(12), np.zeros((MP, 12)), np.zeros(MP), deck_vz)
+
+
+def test_config_names_constraint_sets_and_rejects_unknown_ones():
+    assert MPCConfig(constraints="slow").constraints == MRS_CONSTRAINT_SETS["slow"]
+    assert MPCConfig().constraints.horizontal.speed == 8.0
+    with pytest.raises(InputError, match="valid names: fast, medium, slow"):
+        build_config(MPCConfig, {"constraints": "ludicrous"})
+    with pytest.raises(InputError, match="control_horizon"):
+        build_config(MPCConfig, {"control_horizon": 200})
+    custom = build_config(MPCConfig, {"constraints": LOOSE.model_dump()})
+    assert custom.constraints.vertical.jerk == 1e6
+
+
+def test_reference_from_prediction_fills_the_columns():
+    n, dt = MP, 0.01
+    t = np.arange(1, n + 1) * dt
+    positions = np.stack([5 * t, np.zeros(n), 0.1 * t], axis=1)
+    velocities = np.tile([5.0, 0.0, 0.1], (n, 1))
+    headings = math.pi - 0.01 + 0.5 * t  # crosses +-pi
+    headings = (headings + math.pi) % (2 * math.pi) - math.pi
+    reference = reference_from_prediction(positions, velocities, headings, 2.0, dt)
+    np.testing.assert_allclose(reference[:, [0, 3]], positions[:, :2])
+    np.testing.assert_allclose(reference[:, 6], positions[:, 2] + 2.0)
+    np.testing.assert_allclose(reference[:, [1, 4, 7]], velocities)
+    np.testing.assert_allclose(reference[:, [2, 5, 8]], 0.0, atol=1e-12)
+    np.testing.assert_allclose(reference[:, 10], 0.5, atol=1e-9)  # rate of the unwrapped heading
+    with pytest.raises(ValueError, match="velocities"):
+        reference_from_prediction(positions, velocities[:-1], headings, 2.0, dt)
