@@ -150,6 +150,9 @@ class WaveField:
         self.kx = self.wavenumber * np.cos(heading)
         self.ky = self.wavenumber * np.sin(heading)
         self.phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, c.components)
+        self._components = list(
+            zip(*(a.tolist() for a in (self.amplitude, self.kx, self.ky, self.omega, self.phase)))
+        )
 
     def elevation(
         self, t: ArrayLike, x: ArrayLike = 0.0, y: ArrayLike = 0.0
@@ -199,6 +202,33 @@ class WaveField:
         slope_forward = ramp * (ch * deta_dx + sh * deta_dy)
         slope_left = ramp * (-sh * deta_dx + ch * deta_dy)
         return DeckMotion(z=z, vz=vz, roll=np.arctan(slope_left), pitch=-np.arctan(slope_forward))
+
+    def deck_state(
+        self, t: float, x: float, y: float, heading: float, vx: float = 0.0, vy: float = 0.0
+    ) -> tuple[float, float, float, float]:
+        """(z, vz, roll, pitch) of :meth:`deck_motion` at one instant, in plain Python floats.
+
+        The per-step path of a closed loop: numpy's overhead on 3 components is ~100x the
+        arithmetic. Same formulas as :meth:`deck_motion` (a test holds the two equal).
+        """
+        tau = self.config.tau
+        decay = math.exp(-t / tau) if t > 0.0 else 1.0
+        ramp, ramp_rate = 1.0 - decay, (decay / tau if t > 0.0 else 0.0)
+        eta = dx = dy = dt = 0.0
+        for a, kx, ky, w, phi in self._components:
+            theta = kx * x + ky * y - w * t + phi
+            c, s = math.cos(theta), math.sin(theta)
+            eta += a * c
+            dx -= a * kx * s
+            dy -= a * ky * s
+            dt += a * w * s
+        ch, sh = math.cos(heading), math.sin(heading)
+        return (
+            ramp * eta,
+            ramp * (dt + dx * vx + dy * vy) + ramp_rate * eta,
+            math.atan(ramp * (-sh * dx + ch * dy)),
+            -math.atan(ramp * (ch * dx + sh * dy)),
+        )
 
     def _theta(self, t, x, y) -> NDArray[np.float64]:
         t = np.asarray(t, dtype=float)[..., None]

@@ -167,9 +167,9 @@ class VesselSimulator:
         """The deck's wave motion at the current time and place (zeros on flat water)."""
         if self.waves is None:
             return DeckState(0.0, 0.0, 0.0, 0.0)
+        s = self.state
         vx, vy = self.velocity_world
-        m = self.waves.deck_motion(self.t, self.state.x, self.state.y, self.state.heading, vx, vy)
-        return DeckState(float(m.z[0]), float(m.vz[0]), float(m.roll[0]), float(m.pitch[0]))
+        return DeckState(*self.waves.deck_state(self.t, s.x, s.y, s.heading, vx, vy))
 
 
 def simulate_vessel(
