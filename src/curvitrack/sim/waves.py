@@ -150,9 +150,8 @@ class WaveField:
         self.kx = self.wavenumber * np.cos(heading)
         self.ky = self.wavenumber * np.sin(heading)
         self.phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, c.components)
-        self._components = list(
-            zip(*(a.tolist() for a in (self.amplitude, self.kx, self.ky, self.omega, self.phase)))
-        )
+        columns = (self.amplitude, self.kx, self.ky, self.omega, self.phase)
+        self._components = list(zip(*(a.tolist() for a in columns), strict=True))
 
     def elevation(
         self, t: ArrayLike, x: ArrayLike = 0.0, y: ArrayLike = 0.0
