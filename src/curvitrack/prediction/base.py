@@ -11,7 +11,8 @@ their covariances with :meth:`Predictor.predict` (horizons after the latest meas
   ``replay_window_s`` is sorted in: the state is rewound to just before it and the later
   measurements are applied again;
 - a pose after a gap longer than ``reinit_gap_s`` re-initialises the filter (a shorter gap only
-  grows the covariance).
+  grows the covariance), and so does a pose after ``max_consecutive_outliers`` poses in a row
+  were gated out (the track was lost, e.g. the vessel turned during a gap).
 
 Subclasses hold their state as ``(x, P)`` arrays that are replaced, never modified in place, so
 that snapshots for replay are cheap references.
@@ -111,6 +112,7 @@ class Predictor(ABC):
         self._P: Array | None = None
         self._last_stamp: dict[str, float] = {}
         self._history: deque[tuple[Measurement, float, Array, Array]] = deque()
+        self._outliers_in_a_row = 0
 
     @property
     def initialised(self) -> bool:
@@ -148,7 +150,16 @@ class Predictor(ABC):
         if last is not None and measurement.t <= last:
             return self._reject(NOT_INCREASING)
         is_pose = type(measurement) is PoseMeasurement
-        if self.t is None or (is_pose and measurement.t - self.t > self.config.reinit_gap_s):
+        lost = (
+            is_pose
+            and (
+                measurement.t - self.t > self.config.reinit_gap_s
+                or self._outliers_in_a_row >= self.config.max_consecutive_outliers
+            )
+            if self.t is not None
+            else False
+        )
+        if self.t is None or lost:
             if not is_pose:
                 return self._reject(NO_POSE_YET)
             if self.t is not None:
@@ -165,8 +176,12 @@ class Predictor(ABC):
         if result.accepted:
             self.accepted += 1
             self._remember(measurement)
+            if is_pose:
+                self._outliers_in_a_row = 0
         else:
             self.rejections[result.reason] += 1
+            if is_pose:
+                self._outliers_in_a_row += 1
         return result
 
     def _step(self, measurement: Measurement) -> UpdateResult:

@@ -78,6 +78,12 @@ class FilterConfig(Config):
     reinit_gap_s: float = Field(
         5.0, gt=0, description="a pose after a gap longer than this [s] re-initialises the filter"
     )
+    max_consecutive_outliers: int = Field(
+        10,
+        ge=1,
+        description="after this many poses in a row rejected by the gate the track is taken as "
+        "lost and the next pose re-initialises the filter",
+    )
     replay_window_s: float = Field(
         1.0, ge=0, description="late measurements up to this age [s] are sorted in by replay"
     )
