@@ -141,9 +141,13 @@ class MissionOutput:
 
     Attributes:
         reference: (N, 12) desired UAV states at the forecast's times (MPC layout).
-        deck_z, deck_vz: (N,) the UAV state height at which the gear touches the deck (deck surface
-            + gear height) [m] and the deck's vertical speed [m/s]; ``None`` outside landing
-            (J2 off).
+        deck_z, deck_vz: (N,) for the MPC's J2: the UAV state height at which the gear touches
+            the deck (deck surface + gear height) [m], and the vertical velocity J2 makes the UAV
+            match [m/s]: the deck's heave rate plus the descent profile's rate relative to the
+            deck (so in the waiting region at the gate the UAV rides the heave, and in the final
+            descent it approaches at ``final_descent_speed`` relative to the moving deck; with
+            the bare heave rate J2 (alpha_L 1200) would hold the UAV in the waiting region).
+            ``None`` outside landing (J2 off).
         mode, phase: the mode after this tick and, in LANDING, its phase.
         events: what happened during this tick.
     """
@@ -310,6 +314,8 @@ class LandingMission:
                 self.phase = LandingPhase.DESCENT
         elif self.mode is Mode.LANDING:
             self._landing(t, dt, state, forecast, age, estimate, rangefinder_height)
+        elif self.mode is Mode.TOUCHDOWN:  # keep pressing down until the gear rests on the deck
+            self._profile_h = max(-c.touchdown_press, self._profile_h - c.final_descent_speed * dt)
         elif self.mode is Mode.ABORT:
             self._profile_h = min(c.follow_height, self._profile_h + c.climb_speed * dt)
             if estimate.height >= c.follow_height - c.height_tolerance:
@@ -440,16 +446,14 @@ class LandingMission:
             h = np.minimum(c.follow_height, self._profile_h + c.climb_speed * tau)
             dh = np.where(h < c.follow_height, c.climb_speed, 0.0)
             return self._track(forecast, state, h, dh), None, None
-        if self.mode is Mode.TOUCHDOWN:
-            h = np.full_like(tau, -c.touchdown_press)
-            dh = np.zeros_like(tau)
-        elif self.phase is LandingPhase.FINAL:
+        if self.mode is Mode.TOUCHDOWN or self.phase is LandingPhase.FINAL:
+            # the approach speed is kept until contact (the world, not the profile, ends it)
             h = np.maximum(-c.touchdown_press, self._profile_h - c.final_descent_speed * tau)
-            dh = np.where(h > -c.touchdown_press, -c.final_descent_speed, 0.0)
+            dh = np.full_like(tau, -c.final_descent_speed)
         else:
             h = np.maximum(c.gate_height, self._profile_h - c.descent_speed * tau)
             dh = np.where(h > c.gate_height, -c.descent_speed, 0.0)
-        return self._track(forecast, state, h, dh), forecast.z + c.gear_height, forecast.vz.copy()
+        return self._track(forecast, state, h, dh), forecast.z + c.gear_height, forecast.vz + dh
 
     def _track(self, forecast: DeckForecast, state, h, dh) -> NDArray[np.float64]:
         """Follow the deck with the gear ``h`` [m] above it, rising at ``dh`` [m/s] relative to

@@ -1,0 +1,433 @@
+"""The closed loop of a chase: vessel, waves -> camera -> predictor -> mission -> MPC -> quadrotor.
+
+One run (:func:`run_chase`) steps a common clock at the vessel's integration step (``dt``, 0.02 s
+by default); on it:
+
+- the vessel (:class:`~curvitrack.sim.world.VesselSimulator`, own autopilot rate) and the UAV
+  (:class:`~curvitrack.sim.uav_simulator.UAVSimulator`: plant and MRS-like inner loop at their own
+  fine steps) are advanced to the next clock time;
+- the AprilTag camera takes a frame at 30 Hz (the first clock time at or after each frame time)
+  from the UAV's actual camera pose (its position and attitude, camera looking down the body
+  -z axis): the deck is seen only inside the field of view and range, noise grows with the
+  distance, the deck's heave is in its pose; each measurement reaches the predictor after the
+  sensor's latency;
+- the mission and the MPC run at ``control_rate`` (20-50 Hz): the predictor's forecast over the MPC
+  horizon becomes a :class:`~curvitrack.control.mission.DeckForecast`, the mission turns it into a
+  reference, the MPC into a velocity and heading-rate command for the inner loop;
+- contact: when the landing gear (``gear_height`` below the UAV's origin) reaches the deck surface
+  inside the deck square, it is a touchdown (success within ``success_radius`` of the centre); when
+  it reaches the water outside the deck it is a crash. Either ends the run.
+
+A predictor exception or an MPC fallback is logged as a mission failure: the UAV brakes and climbs
+and the run goes on. Everything random (waves, sensor noise and dropouts) is drawn from generators
+seeded by ``seed``, so a run is reproducible.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import Field, model_validator
+
+from curvitrack.configbase import Config
+from curvitrack.control.mission import DeckForecast, LandingAttempt, LandingMission, MissionEvent
+from curvitrack.control.mission_config import MissionConfig, VehicleLimits
+from curvitrack.control.mpc import LandingMPC
+from curvitrack.control.mpc_config import MPCConfig
+from curvitrack.errors import InputError
+from curvitrack.geometry import rotation_zyx, world_to_body_xy
+from curvitrack.prediction.base import Predictor
+from curvitrack.prediction.measurements import PoseMeasurement
+from curvitrack.sim.camera import CameraPose
+from curvitrack.sim.paths import SCENARIOS, Path, scenario_path, waypoints_path
+from curvitrack.sim.quadrotor_config import RangefinderConfig, UAVSimConfig
+from curvitrack.sim.rangefinder import Rangefinder
+from curvitrack.sim.sensor_config import AprilTagConfig
+from curvitrack.sim.sensors import AprilTagSensor, sensor_rng
+from curvitrack.sim.sensors import DeckState as SensorDeckState
+from curvitrack.sim.uav_simulator import UAVSimulator
+from curvitrack.sim.vessel_presets import vessel_preset
+from curvitrack.sim.waves import WaveField
+from curvitrack.sim.waves import sea_state as sea_state_config
+from curvitrack.sim.world import VesselSimConfig, VesselSimulator
+
+#: the extra scenario of the closed loop: a straight line along +x (waypoints_path, no turns).
+STRAIGHT = "straight"
+
+
+def _predictor_factories() -> dict[str, type[Predictor]]:
+    """Predictor name -> class (imported on use: a missing predictor fails only when asked for)."""
+    from curvitrack.prediction.curvitrack_lkf import CurviTrack
+    from curvitrack.prediction.lkf12 import Lkf12
+
+    return {CurviTrack.method: CurviTrack, Lkf12.method: Lkf12}
+
+
+class ChaseConfig(Config):
+    """One chase: the vessel's run, the UAV, its sensors, predictor rate, mission and MPC."""
+
+    scenario: str = Field(
+        "triangle", description=f"vessel path: one of {', '.join([*SCENARIOS, STRAIGHT])}"
+    )
+    straight_length: float = Field(
+        2000.0, gt=0.0, description="length of the 'straight' scenario's path [m]"
+    )
+    vessel: str = Field("fast", description="vessel preset (curvitrack.sim.vessel_presets)")
+    speed: float = Field(3.0, gt=0.0, description="vessel speed over ground [m/s]")
+    sea_state: str = Field("vrx-task", description="wave setting (curvitrack.sim.waves.SEA_STATES)")
+    duration: float = Field(60.0, gt=0.0, description="simulated time [s]; a contact ends earlier")
+    control_rate: float = Field(
+        20.0,
+        ge=20.0,
+        le=50.0,
+        description="mission + MPC rate [Hz]; the paper's MPC runs at >= 20 Hz (DESIGN.md); the "
+        "period must be a whole number of clock steps (vessel_sim.dt)",
+    )
+    landing_time: float | None = Field(
+        None,
+        ge=0.0,
+        description="time [s] at which a landing is requested (the study draws it at random while "
+        "following); None: follow only",
+    )
+    uav_start_lead: float = Field(
+        2.0,
+        description="the UAV starts hovering at the follow height this far ahead of the deck along "
+        "its heading [m], so that the deck passes below while the UAV speeds up (chosen here)",
+    )
+    vessel_sim: VesselSimConfig = VesselSimConfig()
+    uav: UAVSimConfig = UAVSimConfig()
+    apriltag: AprilTagConfig = AprilTagConfig()
+    rangefinder: RangefinderConfig = RangefinderConfig()
+    mission: MissionConfig = MissionConfig()
+    mpc: MPCConfig = Field(
+        default_factory=lambda: MPCConfig(command_lookahead_steps=20),
+        description="the landing MPC; the command is its predicted velocity 0.2 s ahead: with the "
+        "default 0.05 s the simulated inner loop lags a 3 m/s deck by > 10 m (measured here, "
+        "docs/mission.md), with 0.2 s it closes the gap within ~3 s",
+    )
+
+    @model_validator(mode="after")
+    def _clock(self) -> ChaseConfig:
+        if self.scenario not in (*SCENARIOS, STRAIGHT):
+            raise ValueError(
+                f"scenario: unknown {self.scenario!r}; valid: {', '.join([*SCENARIOS, STRAIGHT])}"
+            )
+        period = 1.0 / self.control_rate
+        ratio = period / self.vessel_sim.dt
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError(
+                f"control_rate: the period {period:g} s is not a whole number of clock steps "
+                f"(vessel_sim.dt = {self.vessel_sim.dt:g} s)"
+            )
+        return self
+
+    @property
+    def control_every(self) -> int:
+        """Clock steps per control tick."""
+        return round(1.0 / (self.control_rate * self.vessel_sim.dt))
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The run's end by contact: ``kind`` is ``"touchdown"`` or ``"crash"`` (gear on the water).
+
+    ``offset`` is the horizontal distance of the UAV from the deck centre [m]; ``success`` applies
+    the paper's rule (within ``success_radius`` on the deck).
+    """
+
+    t: float
+    kind: str
+    offset: float
+    success: bool
+
+
+@dataclass
+class ChaseResult:
+    """Logs of one chase, one row per control tick (world frame ENU, SI units).
+
+    Attributes:
+        t: time [s]; uav, deck: (N, 3) UAV origin and deck-centre positions [m];
+        mode: mission mode per tick; distance: horizontal UAV-deck distance [m];
+        vessel_heading_rate: the vessel's yaw rate [rad/s] (to select turns);
+        marker_age: time since the marker was last seen [s] (inf before the first sighting);
+        solve_time: MPC wall time per tick [s].
+        events, attempts: the mission's log; contact: how the run ended, None if by time.
+        measurements: AprilTag detections; frames: camera frames taken.
+        wall_time: wall-clock time of the run [s]; real_time_factor: simulated / wall time.
+    """
+
+    predictor: str
+    seed: int
+    t: NDArray[np.float64]
+    uav: NDArray[np.float64]
+    deck: NDArray[np.float64]
+    mode: list[str]
+    distance: NDArray[np.float64]
+    vessel_heading_rate: NDArray[np.float64]
+    marker_age: NDArray[np.float64]
+    solve_time: NDArray[np.float64]
+    events: list[MissionEvent]
+    attempts: list[LandingAttempt]
+    contact: Contact | None
+    measurements: int
+    frames: int
+    wall_time: float
+    real_time_factor: float
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.contact is not None and self.contact.success
+
+    @property
+    def crashed(self) -> bool:
+        return self.contact is not None and self.contact.kind == "crash"
+
+
+def make_predictor(name: str) -> Predictor:
+    """A fresh predictor by name; :class:`InputError` listing the valid names otherwise."""
+    factories = _predictor_factories()
+    if name not in factories:
+        raise InputError(f"unknown predictor {name!r}; valid predictors: {', '.join(factories)}")
+    return factories[name]()
+
+
+def vehicle_limits(config: ChaseConfig) -> VehicleLimits:
+    """What the simulated UAV can do, from the MPC's constraint set and the AprilTag camera."""
+    limits = config.mpc.constraints
+    camera = config.apriltag.camera
+    return VehicleLimits(
+        max_horizontal_speed=limits.horizontal.speed,
+        max_horizontal_acceleration=limits.horizontal.acceleration,
+        max_vertical_speed=limits.vertical.speed,
+        camera_fov_x_deg=camera.fov_wide_deg,
+        camera_fov_y_deg=camera.fov_narrow_deg,
+        camera_range=camera.max_range,
+        camera_height=config.mission.gear_height,  # the camera sits at the UAV's origin
+    )
+
+
+def _path(config: ChaseConfig) -> Path:
+    if config.scenario == STRAIGHT:
+        return waypoints_path(
+            [[0.0, 0.0], [config.straight_length, 0.0]],
+            turn_radius=1.0,
+            spacing=config.vessel_sim.geometry.spacing,
+        )
+    return scenario_path(config.scenario, config.vessel_sim.geometry)
+
+
+def _forecast(predictor: Predictor, times: NDArray[np.float64]) -> DeckForecast:
+    prediction = predictor.predict_at(times)
+    pose, velocity = prediction.pose, prediction.velocity
+    return DeckForecast(
+        t=times,
+        x=pose[:, 0],
+        y=pose[:, 1],
+        z=pose[:, 2],
+        vx=velocity[:, 0],
+        vy=velocity[:, 1],
+        vz=velocity[:, 2],
+        heading=pose[:, 3],
+        heading_rate=velocity[:, 3],
+    )
+
+
+def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResult:
+    """Run one chase (module docstring) with the predictor ``predictor_name`` and ``seed``.
+
+    Raises:
+        InputError: unknown predictor, vessel, sea state; a seed that is not a non-negative
+            integer; a mission the vehicle cannot fly (before the run starts).
+    """
+    wall_start = time.perf_counter()
+    predictor = make_predictor(predictor_name)
+    sensor = AprilTagSensor(config.apriltag, sensor_rng(seed, "apriltag"))
+    waves = WaveField(sea_state_config(config.sea_state), int(seed))
+    vessel = VesselSimulator(
+        vessel_preset(config.vessel), _path(config), config.speed, waves, config.vessel_sim
+    )
+    mpc = LandingMPC(config.mpc)
+    mission = LandingMission(
+        config.mission, vehicle_limits(config), config.mpc.dt_p, config.mpc.prediction_horizon
+    )
+    if config.landing_time is not None:
+        mission.schedule_landing(config.landing_time)
+    m = config.mission
+    deck0 = vessel.deck()
+    s0 = vessel.state
+    start = (
+        s0.x + config.uav_start_lead * math.cos(s0.heading),
+        s0.y + config.uav_start_lead * math.sin(s0.heading),
+        deck0.z + m.gear_height + m.follow_height,
+    )
+    uav = UAVSimulator(config.uav, config.mpc.constraints, start, vessel.heading)
+    rangefinder = Rangefinder(config.rangefinder, sensor_rng(seed, "rangefinder"))
+    params = vessel.vessel
+    if not (params.deck_length == params.deck_width == m.deck_size):
+        raise InputError(
+            f"mission.deck_size {m.deck_size} m must match the deck of vessel {params.name!r} "
+            f"({params.deck_length} m x {params.deck_width} m)"
+        )
+
+    dt = config.vessel_sim.dt
+    steps = round(config.duration / dt)
+    control_every = config.control_every
+    frame_period = 1.0 / config.apriltag.rate
+    tau = config.mpc.dt_p * np.arange(1, config.mpc.prediction_horizon + 1)
+    half_deck = m.deck_size / 2.0
+    deck_size = (params.deck_length, params.deck_width)
+
+    in_flight: deque[PoseMeasurement] = deque()
+    next_frame = 0.0
+    seen_at: float | None = None
+    frames = detections = 0
+    failures: list[str] = []
+    log_t, log_uav, log_deck, log_mode, log_rate, log_age, log_solve = [], [], [], [], [], [], []
+    contact: Contact | None = None
+
+    max_elevation = float(np.sum(np.abs(waves.amplitude)))
+    deck = vessel.deck()
+    for k in range(steps + 1):
+        t = k * dt
+        vs = vessel.state
+        frame = t >= next_frame - 1e-9
+        control = k % control_every == 0
+        if frame or control:
+            quad = uav.state
+        if frame:
+            frames += 1
+            next_frame += frame_period * max(
+                1, math.floor((t - next_frame) / frame_period + 1e-9) + 1
+            )
+            measured = sensor.measure(
+                t,
+                SensorDeckState(vs.x, vs.y, deck.z, vessel.heading, deck.roll, deck.pitch),
+                CameraPose(position=quad.position, rotation=quad.rotation),
+            )
+            if measured is not None:
+                detections += 1
+                in_flight.append(
+                    PoseMeasurement(
+                        measured.t,
+                        measured.x,
+                        measured.y,
+                        measured.z,
+                        measured.heading,
+                        sensor="apriltag",
+                        t_received=measured.t_received,
+                    )
+                )
+        while in_flight and in_flight[0].t_received <= t + 1e-9:
+            measurement = in_flight.popleft()
+            try:
+                predictor.update(measurement)
+                seen_at = measurement.t
+            except Exception as error:
+                failures.append(f"{t:.2f} predictor update: {error}")
+                mission.report_failure(t, "predictor", str(error))
+        if control:
+            state = uav.mpc_state()
+            forecast = None
+            if predictor.initialised:
+                try:
+                    forecast = _forecast(predictor, t + tau)
+                except Exception as error:
+                    failures.append(f"{t:.2f} predictor forecast: {error}")
+                    mission.report_failure(t, "predictor", str(error))
+            height = _gear_height(rangefinder, quad, vs, deck, waves, t, deck_size, m.gear_height)
+            out = mission.step(t, state, forecast, seen_at, height)
+            result = mpc.solve(state, out.reference, out.deck_z, out.deck_vz)
+            if result.is_fallback:
+                failures.append(f"{t:.2f} mpc: {result.status}")
+                mission.report_failure(t, "mpc", result.status)
+                velocity, heading_rate = mission.brake_command()
+            else:
+                velocity, heading_rate = result.velocity_command, result.heading_rate_command
+            uav.command(t, velocity, heading_rate)
+            log_t.append(t)
+            log_uav.append(quad.position)
+            log_deck.append((vs.x, vs.y, deck.z))
+            log_mode.append(out.mode.value)
+            log_rate.append(vs.yaw_rate)
+            log_age.append(math.inf if seen_at is None else t - seen_at)
+            log_solve.append(result.solve_time_s)
+        if k == steps:
+            break
+        vessel.step(dt)
+        uav.advance(t + dt)
+        deck = vessel.deck()
+        contact = _contact(t + dt, uav, vessel, deck, waves, max_elevation, half_deck, m)
+        if contact is not None:
+            break
+
+    wall = time.perf_counter() - wall_start
+    uav_xyz = np.asarray(log_uav, dtype=float).reshape(-1, 3)
+    deck_xyz = np.asarray(log_deck, dtype=float).reshape(-1, 3)
+    simulated = contact.t if contact is not None else steps * dt
+    return ChaseResult(
+        predictor=predictor_name,
+        seed=int(seed),
+        t=np.asarray(log_t),
+        uav=uav_xyz,
+        deck=deck_xyz,
+        mode=log_mode,
+        distance=np.hypot(*(uav_xyz[:, :2] - deck_xyz[:, :2]).T),
+        vessel_heading_rate=np.asarray(log_rate),
+        marker_age=np.asarray(log_age),
+        solve_time=np.asarray(log_solve),
+        events=list(mission.events),
+        attempts=list(mission.attempts),
+        contact=contact,
+        measurements=detections,
+        frames=frames,
+        wall_time=wall,
+        real_time_factor=simulated / wall if wall > 0 else math.inf,
+        failures=failures,
+    )
+
+
+def _gear_height(rangefinder, quad, vs, deck, waves, t, deck_size, gear_height) -> float | None:
+    """The rangefinder reading as the mission takes it: gear height above the surface [m]."""
+    position, rotation = quad.position, quad.rotation
+    reading = rangefinder.measure(
+        position,
+        rotation,
+        float(waves.elevation(t, position[0], position[1])),
+        (vs.x, vs.y, deck.z),
+        rotation_zyx(deck.roll, deck.pitch, vs.heading),
+        deck_size,
+    )
+    if reading is None:
+        return None
+    mount_z = float(rotation[2] @ rangefinder.config.mount_offset)
+    return max(0.0, reading.range * float(rotation[2, 2]) + mount_z - gear_height)
+
+
+def _contact(
+    t, uav, vessel, deck, waves, max_elevation, half_deck, mission: MissionConfig
+) -> Contact | None:
+    """Touchdown on the deck square or crash on the water, from the true states (None: airborne).
+
+    The water's elevation is evaluated only when the gear is below the highest possible wave
+    crest (``max_elevation``, the sum of the wave amplitudes) [m].
+    """
+    position = uav.quadrotor.flat_state()[0]
+    gear_z = position[2] - mission.gear_height
+    s = vessel.state
+    dx, dy = position[0] - s.x, position[1] - s.y
+    bx, by = world_to_body_xy(s.heading, dx, dy)
+    on_deck = abs(bx) <= half_deck and abs(by) <= half_deck
+    offset = math.hypot(dx, dy)
+    if on_deck:
+        if gear_z <= deck.z:
+            return Contact(t, "touchdown", offset, mission.is_success(offset, 0.0))
+        return None
+    if gear_z <= float(waves.elevation(t, position[0], position[1])):
+        return Contact(t, "crash", offset, False)
+    return None

@@ -1,0 +1,64 @@
+"""The closed loop: following, a landing, reproducibility and bad input (short runs)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from curvitrack.configbase import build_config
+from curvitrack.errors import InputError
+from curvitrack.sim.closed_loop import ChaseConfig, run_chase
+
+
+@pytest.fixture(scope="module")
+def follow_run():
+    config = ChaseConfig(scenario="straight", duration=12.0, sea_state="vrx-task")
+    return run_chase(config, "curvitrack", seed=3)
+
+
+def test_following_a_straight_run_stays_over_the_deck(follow_run):
+    r = follow_run
+    settled = r.t > 4.0
+    assert r.contact is None and not r.failures
+    assert set(r.mode[int(np.argmax(settled)) :]) == {"follow"}
+    # the deck stays well inside the 1.0 m success radius while following
+    assert r.distance[settled].max() < 0.3
+    height = r.uav[settled, 2] - r.deck[settled, 2] - ChaseConfig().mission.gear_height
+    np.testing.assert_allclose(height, ChaseConfig().mission.follow_height, atol=0.2)
+    assert r.measurements > 0.9 * r.frames  # the marker is seen in nearly every frame
+
+
+def test_landing_on_a_calm_straight_run_succeeds():
+    config = ChaseConfig(scenario="straight", duration=15.0, sea_state="calm", landing_time=3.0)
+    r = run_chase(config, "curvitrack", seed=1)
+    assert r.contact is not None and r.contact.kind == "touchdown" and r.success
+    assert r.contact.offset < config.mission.success_radius
+    assert [a.outcome for a in r.attempts] == ["touchdown"]
+    assert r.contact.t > 3.0 and r.t[-1] <= r.contact.t
+
+
+def test_a_run_is_reproducible_with_its_seed(follow_run):
+    config = ChaseConfig(scenario="straight", duration=12.0, sea_state="vrx-task")
+    again = run_chase(config, "curvitrack", seed=3)
+    np.testing.assert_array_equal(again.uav, follow_run.uav)
+    np.testing.assert_array_equal(again.deck, follow_run.deck)
+    assert again.mode == follow_run.mode
+    other = run_chase(config.model_copy(update={"duration": 2.0}), "curvitrack", seed=4)
+    assert not np.array_equal(other.deck[:, 2], follow_run.deck[: len(other.t), 2])
+
+
+def test_bad_chase_input_is_an_error_naming_it():
+    with pytest.raises(InputError, match=r"valid predictors: .*curvitrack"):
+        run_chase(ChaseConfig(duration=1.0), "kalman", seed=0)
+    with pytest.raises(InputError, match="scenario"):
+        build_config(ChaseConfig, {"scenario": "circle"})
+    with pytest.raises(InputError, match="control_rate"):
+        build_config(ChaseConfig, {"control_rate": 30.0})
+    with pytest.raises(InputError, match="seed"):
+        run_chase(ChaseConfig(duration=1.0), "curvitrack", seed=-1)
+    with pytest.raises(InputError, match="follow_height"):
+        run_chase(
+            ChaseConfig(duration=1.0, mission={"follow_height": 12.0, "search_height": 12.0}),
+            "curvitrack",
+            seed=0,
+        )
