@@ -8,6 +8,7 @@ from curvitrack.cli import LazyGroup
 
 #: benchmark name -> "module:attribute" of its click command.
 BENCHMARKS: dict[str, str] = {
+    "quadrotor": "curvitrack.benchmarks.quadrotor:quadrotor",
     "sim-vessel": "curvitrack.benchmarks.sim_vessel:sim_vessel",
     "mpc": "curvitrack.benchmarks.mpc:mpc",
 }

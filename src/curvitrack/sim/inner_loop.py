@@ -102,6 +102,9 @@ class ReferenceTracker:
     def __init__(self, config: TrackerConfig, limits: ConstraintSet) -> None:
         self.config = config
         self.limits = limits
+        self._limits = tuple((axis.speed, axis.acceleration, axis.jerk)
+                             for axis in (limits.horizontal, limits.vertical, limits.heading))
+        self._gain, self._braking = config.acceleration_gain, config.braking_jerk_fraction
         self._position = [0.0, 0.0, 0.0]
         self._velocity = [0.0, 0.0, 0.0]
         self._acceleration = [0.0, 0.0, 0.0]
@@ -129,21 +132,19 @@ class ReferenceTracker:
     def step(self, dt: float, velocity_target: Sequence[float], heading_rate_target: float) -> None:
         """Advance the reference by ``dt`` [s] towards the (world-frame) velocity target [m/s]
         and heading-rate target [rad/s]; targets beyond the speed limits are clipped first."""
-        lim, cfg = self.limits, self.config
+        (h_speed, h_acc, h_jerk), (v_speed, v_acc, v_jerk), (r_speed, r_acc, r_jerk) = self._limits
         tx, ty, tz = velocity_target
         speed = math.hypot(tx, ty)
-        if speed > lim.horizontal.speed:
-            tx, ty = tx * lim.horizontal.speed / speed, ty * lim.horizontal.speed / speed
-        tz = _clip(tz, -lim.vertical.speed, lim.vertical.speed)
-        rate_target = _clip(heading_rate_target, -lim.heading.speed, lim.heading.speed)
-        gain, braking = cfg.acceleration_gain, cfg.braking_jerk_fraction
+        if speed > h_speed:
+            tx, ty = tx * h_speed / speed, ty * h_speed / speed
+        tz = _clip(tz, -v_speed, v_speed)
+        rate_target = _clip(heading_rate_target, -r_speed, r_speed)
+        gain, braking = self._gain, self._braking
         v, a = self._velocity, self._acceleration
-        jxy = shape_jerk(v[:2], a[:2], (tx, ty), lim.horizontal.acceleration,
-                         lim.horizontal.jerk, gain, braking)
-        (jz,) = shape_jerk(v[2:], a[2:], (tz,), lim.vertical.acceleration,
-                           lim.vertical.jerk, gain, braking)
+        jxy = shape_jerk(v[:2], a[:2], (tx, ty), h_acc, h_jerk, gain, braking)
+        (jz,) = shape_jerk(v[2:], a[2:], (tz,), v_acc, v_jerk, gain, braking)
         (jh,) = shape_jerk((self._heading_rate,), (self._heading_acceleration,), (rate_target,),
-                           lim.heading.acceleration, lim.heading.jerk, gain, braking)
+                           r_acc, r_jerk, gain, braking)
         jx, jy = jxy
         px, py, pz = self._position
         vx, vy, vz = v
@@ -153,9 +154,9 @@ class ReferenceTracker:
                           pz + dt * vz + dt2 * az + dt3 * jz]
         vx, vy, vz = vx + dt * ax + dt2 * jx, vy + dt * ay + dt2 * jy, vz + dt * az + dt2 * jz
         speed = math.hypot(vx, vy)
-        if speed > lim.horizontal.speed:
-            vx, vy = vx * lim.horizontal.speed / speed, vy * lim.horizontal.speed / speed
-        vz = _clip(vz, -lim.vertical.speed, lim.vertical.speed)
+        if speed > h_speed:
+            vx, vy = vx * h_speed / speed, vy * h_speed / speed
+        vz = _clip(vz, -v_speed, v_speed)
         self._velocity = [vx, vy, vz]
         self._acceleration = [ax + dt * jx, ay + dt * jy, az + dt * jz]
         self._jerk = [jx, jy, jz]
@@ -165,7 +166,7 @@ class ReferenceTracker:
             heading = float(wrap_to_pi(heading))
         self._heading = heading
         rate += dt * rate_acc + dt2 * jh
-        self._heading_rate = _clip(rate, -lim.heading.speed, lim.heading.speed)
+        self._heading_rate = _clip(rate, -r_speed, r_speed)
         self._heading_acceleration = rate_acc + dt * jh
 
     def flat(self) -> tuple[list[float], list[float], list[float], list[float], float, float]:

@@ -124,6 +124,7 @@ class Quadrotor:
         self._yaw_coefficient = c.yaw_moment_coefficient
         self._drag = (c.drag_xy, c.drag_xy, c.drag_z)
         self._thrust_bounds = (c.min_motor_thrust, c.max_motor_thrust)
+        self._motor_time_constant = c.motor_time_constant
         hover = min(max(c.mass * c.gravity / 4.0, c.min_motor_thrust), c.max_motor_thrust)
         self.time = 0.0
         self._position = _finite_vector("position", position, 3)
@@ -177,16 +178,19 @@ class Quadrotor:
             raise InputError(f"dt must be positive and finite, got {dt}")
         if len(motor_commands) != 4:
             raise InputError(f"motor_commands must have 4 entries, got {len(motor_commands)}")
+        c1, c2, c3, c4 = (float(c) for c in motor_commands)
+        if not (math.isfinite(c1) and math.isfinite(c2) and math.isfinite(c3)
+                and math.isfinite(c4)):
+            i = next(i for i, c in enumerate((c1, c2, c3, c4)) if not math.isfinite(c))
+            raise InputError(f"motor_commands[{i}] must be finite, got {motor_commands[i]}")
         lo, hi = self._thrust_bounds
-        blend = 1.0 - math.exp(-dt / self.config.motor_time_constant)
-        motors = self._motors
-        for i, command in enumerate(motor_commands):
-            command = float(command)
-            if not math.isfinite(command):
-                raise InputError(f"motor_commands[{i}] must be finite, got {command}")
-            command = lo if command < lo else hi if command > hi else command
-            motors[i] += blend * (command - motors[i])
-        f1, f2, f3, f4 = motors
+        blend = 1.0 - math.exp(-dt / self._motor_time_constant)
+        m1, m2, m3, m4 = self._motors
+        f1 = m1 + blend * ((lo if c1 < lo else hi if c1 > hi else c1) - m1)
+        f2 = m2 + blend * ((lo if c2 < lo else hi if c2 > hi else c2) - m2)
+        f3 = m3 + blend * ((lo if c3 < lo else hi if c3 > hi else c3) - m3)
+        f4 = m4 + blend * ((lo if c4 < lo else hi if c4 > hi else c4) - m4)
+        self._motors = [f1, f2, f3, f4]
         thrust = f1 + f2 + f3 + f4
         lever, kq = self._lever, self._yaw_coefficient
         tau_x = lever * (f1 + f2 - f3 - f4)

@@ -9,16 +9,19 @@ distance along the beam [m] plus Gaussian noise (datasheet accuracy +-2.5 cm bey
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from curvitrack.errors import InputError
 from curvitrack.sim.quadrotor_config import RangefinderConfig
 
 Surface = Literal["deck", "water"]
+
+_LEVEL = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)  # a level deck's attitude, row-major
 
 
 @dataclass(frozen=True)
@@ -29,15 +32,17 @@ class RangeReading:
     surface: Surface
 
 
-def _checked(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
+def _checked(name: str, value: ArrayLike, shape: tuple[int, ...]) -> list[float]:
+    """``value`` as a flat (row-major) list of floats, after checking its shape and finiteness."""
     array = np.asarray(value, dtype=float)
     if array.shape != shape:
         raise InputError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        index = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
-        where = "".join(f"[{i}]" for i in index)
-        raise InputError(f"{name}{where} must be finite, got {array[index]}")
-    return array
+    flat = array.ravel().tolist()
+    for i, number in enumerate(flat):
+        if not math.isfinite(number):
+            where = "".join(f"[{k}]" for k in np.unravel_index(i, shape))
+            raise InputError(f"{name}{where} must be finite, got {number}")
+    return flat
 
 
 class Rangefinder:
@@ -47,7 +52,6 @@ class Rangefinder:
                  rng: np.random.Generator | None = None) -> None:
         self.config = config or RangefinderConfig()
         self.rng = rng if rng is not None else np.random.default_rng()
-        self._offset = np.array(self.config.mount_offset)
 
     def true_range(
         self, position: ArrayLike, rotation: ArrayLike, water_elevation: float,
@@ -66,36 +70,42 @@ class Rangefinder:
             deck_size: (length along deck x, width along deck y) [m], required with a deck
                 (the vessel preset's ``deck_length``, ``deck_width``: 2 m x 2 m).
         """
-        rot = _checked("rotation", rotation, (3, 3))
-        origin = _checked("position", position, (3,)) + rot @ self._offset
-        direction = -rot[:, 2]
+        r = _checked("rotation", rotation, (3, 3))
+        px, py, pz = _checked("position", position, (3,))
+        mx, my, mz = self.config.mount_offset
+        ox = px + r[0] * mx + r[1] * my + r[2] * mz
+        oy = py + r[3] * mx + r[4] * my + r[5] * mz
+        oz = pz + r[6] * mx + r[7] * my + r[8] * mz
+        dx, dy, dz = -r[2], -r[5], -r[8]  # the beam: body -z in the world
         (water,) = _checked("water_elevation", [water_elevation], (1,))
         hits: list[tuple[float, Surface]] = []
-        if direction[2] < 0.0 and origin[2] >= water:
-            hits.append(((water - origin[2]) / direction[2], "water"))
+        if dz < 0.0 and oz >= water:
+            hits.append(((water - oz) / dz, "water"))
         if deck_center is not None:
             if deck_size is None:
                 raise InputError("deck_size (length, width) [m] is required with deck_center")
-            center = _checked("deck_center", deck_center, (3,))
-            deck_rot = (np.eye(3) if deck_rotation is None
-                        else _checked("deck_rotation", deck_rotation, (3, 3)))
+            cx, cy, cz = _checked("deck_center", deck_center, (3,))
+            d = (_LEVEL if deck_rotation is None
+                 else _checked("deck_rotation", deck_rotation, (3, 3)))
             length, width = _checked("deck_size", deck_size, (2,))
             if length <= 0.0 or width <= 0.0:
                 raise InputError(f"deck_size must be positive, got {(length, width)}")
-            normal = deck_rot[:, 2]
-            facing = float(normal @ direction)
+            facing = d[2] * dx + d[5] * dy + d[8] * dz  # deck normal . beam
             if abs(facing) > 1e-12:
-                distance = float(normal @ (center - origin)) / facing
-                offset = origin + distance * direction - center
-                if (distance >= 0.0 and abs(float(deck_rot[:, 0] @ offset)) <= 0.5 * length
-                        and abs(float(deck_rot[:, 1] @ offset)) <= 0.5 * width):
+                distance = (d[2] * (cx - ox) + d[5] * (cy - oy) + d[8] * (cz - oz)) / facing
+                hx = ox + distance * dx - cx
+                hy = oy + distance * dy - cy
+                hz = oz + distance * dz - cz
+                along = d[0] * hx + d[3] * hy + d[6] * hz
+                across = d[1] * hx + d[4] * hy + d[7] * hz
+                if distance >= 0.0 and abs(along) <= 0.5 * length and abs(across) <= 0.5 * width:
                     hits.append((distance, "deck"))
         if not hits:
             return None
         distance, surface = min(hits)
         if not self.config.min_range <= distance <= self.config.max_range:
             return None
-        return RangeReading(float(distance), surface)
+        return RangeReading(distance, surface)
 
     def measure(
         self, position: ArrayLike, rotation: ArrayLike, water_elevation: float,
