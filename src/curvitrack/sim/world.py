@@ -11,6 +11,7 @@ thrusters at the straight-line balance), so no acceleration transient pollutes t
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -218,7 +219,8 @@ def simulate_vessel(
             for _ in range(min(chunk, steps - start)):
                 rows.append(step())
             bar.update(min(chunk, steps - start))
-    return _trajectory(np.arange(steps + 1) * config.dt, np.array(rows), sim.waves)
+    flat = np.fromiter(itertools.chain.from_iterable(rows), dtype=float, count=len(rows) * 8)
+    return _trajectory(np.arange(steps + 1) * config.dt, flat.reshape(len(rows), 8), sim.waves)
 
 
 def _trajectory(t: np.ndarray, rows: np.ndarray, waves: WaveField | None) -> VesselTrajectory:
