@@ -180,7 +180,14 @@ class LandingMPC:
         self._gamma = prediction.gamma.reshape(mp * AXIS_ORDER, mc)
         self._gamma_p, self._gamma_v = prediction.gamma[:, 0, :], prediction.gamma[:, 1, :]
         self._first = prediction.first
+        # Index maps between the state layout (Mp, 12) and the per-axis layout (4, 3 Mp).
+        step, axis, order = np.meshgrid(
+            np.arange(mp), np.arange(N_AXES), np.arange(AXIS_ORDER), indexing="ij"
+        )
+        self._to_states = (axis * mp * AXIS_ORDER + step * AXIS_ORDER + order).ravel()
+        self._to_axes = np.argsort(self._to_states)
         self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
+        self._state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1).ravel()
         weights = cfg.state_weights.per_axis()
         self._changes = cfg.input_change_weights.per_axis()
         dd = prediction.difference.T @ prediction.difference
@@ -232,9 +239,10 @@ class LandingMPC:
         self._z_hessian_modified = False
         self._backends, self._soft_backends = [], []
         zero_free = np.zeros(self._mp * AXIS_ORDER)
+        self._hard_bounds(np.zeros((N_AXES, self._mp * AXIS_ORDER)))
         for axis in range(N_AXES):
             hard = self._make_backend()
-            lower, upper = self._hard_bounds(axis, zero_free)
+            lower, upper = self._hard_lower[axis], self._hard_upper[axis]
             hard.setup(
                 QPProblem(self._hessians[axis], np.zeros(self._mc), self._hard_rows, lower, upper)
             )
@@ -361,17 +369,12 @@ class LandingMPC:
             return DaqpBackend(cfg.daqp_primal_tol, cfg.solver_time_limit_s, cfg.daqp_iter_limit)
         return OsqpBackend(cfg.osqp_eps, cfg.solver_time_limit_s)
 
-    def _hard_bounds(
-        self, axis: int, free: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(lower, upper) of the hard QP of ``axis`` for the free response (3 Mp,)."""
-        mc, mp = self._mc, self._mp
-        lower, upper = self._hard_lower[axis], self._hard_upper[axis]
-        limits = self._hard_limits[axis]
-        free_va = np.concatenate((free[1::AXIS_ORDER], free[2::AXIS_ORDER]))
-        np.subtract(-limits, free_va, out=lower[mc : mc + 2 * mp])
-        np.subtract(limits, free_va, out=upper[mc : mc + 2 * mp])
-        return lower, upper
+    def _hard_bounds(self, frees: NDArray[np.float64]) -> None:
+        """Fill the hard QPs' bounds (all axes) for the free responses (4, 3 Mp)."""
+        mc = self._mc
+        free_va = np.concatenate((frees[:, 1::AXIS_ORDER], frees[:, 2::AXIS_ORDER]), axis=1)
+        np.subtract(-self._hard_limits, free_va, out=self._hard_lower[:, mc:])
+        np.subtract(self._hard_limits, free_va, out=self._hard_upper[:, mc:])
 
     def _soft_bounds(
         self, axis: int, free: NDArray[np.float64]
@@ -418,19 +421,18 @@ class LandingMPC:
     ) -> tuple[NDArray[np.float64] | None, str]:
         """Solve the four axis QPs: the hard one, and the soft one where the hard is infeasible."""
         mc = self._mc
-        per_axis_reference = reference.reshape(self._mp, N_AXES, AXIS_ORDER).transpose(1, 0, 2)
-        residual = frees - per_axis_reference.reshape(N_AXES, -1)
+        residual = frees - reference.ravel()[self._to_axes].reshape(N_AXES, -1)
         linear = self._linear
         linear[:] = np.matmul(self._gradients, residual[:, :, None])[:, :, 0]
         linear[:, 0] -= 2.0 * self._changes * previous_input
+        self._hard_bounds(frees)
         inputs = np.empty((mc, N_INPUTS))
         status = OPTIMAL
         for axis, backend in enumerate(self._backends):
             hessian = None
             if axis == _Z_AXIS and (deck is not None or self._z_hessian_modified):
                 hessian = self._landing_terms(frees[axis], deck)
-            lower, upper = self._hard_bounds(axis, frees[axis])
-            backend.update(linear[axis], lower, upper, hessian)
+            backend.update(linear[axis], self._hard_lower[axis], self._hard_upper[axis], hessian)
             solution = backend.solve()
             if solution.infeasible:
                 soft = self._soft_backends[axis]
@@ -481,8 +483,7 @@ class LandingMPC:
 
     def _violation(self, states: NDArray[np.float64], inputs: NDArray[np.float64]) -> float:
         return max(
-            float((np.abs(states[:, 1::AXIS_ORDER]) - self._speed).max()),
-            float((np.abs(states[:, 2::AXIS_ORDER]) - self._acc).max()),
+            float((np.abs(states) - self._state_limits).max()),
             float((np.abs(inputs) - self._jerk).max()),
             0.0,
         )
