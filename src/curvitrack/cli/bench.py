@@ -11,6 +11,7 @@ BENCHMARKS: dict[str, str] = {
     "quadrotor": "curvitrack.benchmarks.quadrotor:quadrotor",
     "sim-vessel": "curvitrack.benchmarks.sim_vessel:sim_vessel",
     "mpc": "curvitrack.benchmarks.mpc:mpc",
+    "chase": "curvitrack.benchmarks.chase:chase",
 }
 
 
