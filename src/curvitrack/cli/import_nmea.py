@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import click
@@ -10,7 +11,7 @@ from curvitrack.configbase import build_config, require_finite
 from curvitrack.errors import InputError
 from curvitrack.io.geodesy import GeodeticPoint
 from curvitrack.io.nmea import MIN_FIX, NmeaConfig, read_nmea
-from curvitrack.io.poselog import write_pose_log
+from curvitrack.io.poselog import PoseLog, write_pose_log
 
 #: suffixes stripped from an input's name to name its output ``<stem>.csv``.
 _SUFFIXES = (".nmea.txt", ".nmea", ".txt", ".log")
@@ -52,6 +53,38 @@ def output_paths(files: list[Path], out: str, single_input_is_file: bool) -> lis
     if repeated:
         raise InputError(f"several inputs would write the same output(s): {', '.join(repeated)}")
     return paths
+
+
+def convert_all(
+    inputs: tuple[str, ...],
+    out: str,
+    patterns: tuple[str, ...],
+    convert: Callable[[Path], tuple[PoseLog, str]],
+) -> None:
+    """Convert each input file to a pose log and print its summary; one input fails loudly.
+
+    With several inputs a failing file is reported and the others are still written; the
+    command then fails with an :class:`InputError` naming the first failure.
+    """
+    files = expand_inputs(inputs, patterns)
+    single_file = len(inputs) == 1 and Path(inputs[0]).is_file()
+    targets = output_paths(files, out, single_file)
+    failures = []
+    for source, target in zip(files, targets, strict=True):
+        try:
+            log, summary = convert(source)
+        except InputError as error:
+            if len(files) == 1:
+                raise
+            message = str(error) if str(source) in str(error) else f"{source}: {error}"
+            failures.append(message)
+            click.echo(f"FAILED: {message}", err=True)
+            continue
+        write_pose_log(target, log)
+        click.echo(f"{source} -> {target}")
+        click.echo("  " + summary.replace("\n", "\n  "))
+    if failures:
+        raise InputError(f"{len(failures)} of {len(files)} inputs failed; first: {failures[0]}")
 
 
 def _parse_offset(text: str) -> float | str | None:
@@ -123,18 +156,9 @@ def import_nmea(inputs, out, heading_offset, min_fix, min_speed, origin, pattern
         values["offset_min_speed"] = require_finite("--min-speed", min_speed, non_negative=True)
     config = build_config(NmeaConfig, values, source="import-nmea options")
     where = _parse_origin(origin)
-    files = expand_inputs(tuple(inputs), tuple(pattern))
-    single_file = len(inputs) == 1 and Path(inputs[0]).is_file()
-    failures = []
-    for source, target in zip(files, output_paths(files, out, single_file), strict=True):
-        try:
-            result = read_nmea(source, origin=where, heading_offset=offset, config=config)
-        except InputError as error:
-            failures.append(f"{source}: {error}")
-            click.echo(f"{source}: FAILED: {error}", err=True)
-            continue
-        write_pose_log(target, result.log)
-        click.echo(f"{source} -> {target}")
-        click.echo("  " + result.summary().replace("\n", "\n  "))
-    if failures:
-        raise InputError(f"{len(failures)} of {len(files)} input(s) failed; first: {failures[0]}")
+
+    def convert(source: Path) -> tuple[PoseLog, str]:
+        result = read_nmea(source, origin=where, heading_offset=offset, config=config)
+        return result.log, result.summary()
+
+    convert_all(tuple(inputs), out, tuple(pattern), convert)
