@@ -20,7 +20,10 @@ COMMANDS: dict[str, str] = {
     "simulate": "curvitrack.cli.simulate:simulate",
     "plot": "curvitrack.cli.plot:plot",
     "import-nmea": "curvitrack.cli.import_nmea:import_nmea",
+    "import-log": "curvitrack.cli.import_log:import_log",
     "bench": "curvitrack.cli.bench:bench",
+    "predict": "curvitrack.cli.predict:predict",
+    "evaluate": "curvitrack.cli.evaluate:evaluate",
 }
 
 
