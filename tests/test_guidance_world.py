@@ -8,7 +8,7 @@ import pytest
 
 from curvitrack.errors import InputError
 from curvitrack.geometry import angle_difference
-from curvitrack.sim.paths import scenario_path
+from curvitrack.sim.paths import scenario_path, waypoints_path
 from curvitrack.sim.vessel_presets import vessel_preset
 from curvitrack.sim.waves import WaveField, sea_state
 from curvitrack.sim.world import VesselSimConfig, VesselSimulator, simulate_vessel
@@ -161,3 +161,17 @@ def test_simulator_steps_at_the_callers_rate():
     assert abs(sim.cross_track) < 0.1
     with pytest.raises(InputError, match="dt must be > 0"):
         sim.step(float("nan"))
+
+
+def test_open_user_path_is_followed_and_continued_straight():
+    """A user's open waypoint path: the vessel follows the fillet and, past the last point,
+    keeps to the extension of the last leg (north here)."""
+    path = waypoints_path([[0, 0], [30, 0], [30, 30]], 8.0)
+    sim = VesselSimulator(vessel_preset("otter"), path, 2.0)
+    worst = 0.0
+    for _ in range(round(40.0 / 0.025)):
+        sim.step()
+        worst = max(worst, abs(sim.cross_track))
+    assert worst < 0.5
+    assert sim.state.y > 45.0 and abs(sim.state.x - 30.0) < 0.1
+    assert sim.heading == pytest.approx(math.pi / 2, abs=0.01)

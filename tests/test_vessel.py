@@ -141,3 +141,19 @@ def test_bad_inputs_raise_input_error():
         model.step(VesselState(), (0.0, 0.0), -0.01)
     with pytest.raises(InputError, match="total_thrust"):
         model.steady_surge_speed(-1.0)
+
+
+def test_derivative_is_the_equation_of_motion():
+    """At rest the surge acceleration is the thrust over the surge mass (incl. added mass); with a
+    thruster lag the applied force (a state) starts at zero and moves towards the command."""
+    wamv = VesselModel(vessel_preset("wamv"))
+    rates = wamv.derivative(VesselState(heading=0.3), (100.0, 60.0))
+    assert rates.surge == pytest.approx(160.0 / 180.0)
+    assert rates.yaw_rate == pytest.approx(-40.0 * 1.027 / 446.0)
+    assert (rates.x, rates.y, rates.heading) == (0.0, 0.0, 0.0)
+    otter = VesselModel(vessel_preset("otter"))
+    lagged = otter.derivative(VesselState(), (100.0, 50.0))
+    assert lagged.surge == 0.0
+    assert (lagged.thrust_left, lagged.thrust_right) == pytest.approx((100.0, 50.0))
+    moving = wamv.derivative(VesselState(heading=math.pi / 2, surge=2.0, sway=0.5), (0.0, 0.0))
+    assert (moving.x, moving.y) == pytest.approx((-0.5, 2.0))  # body velocity rotated to ENU
