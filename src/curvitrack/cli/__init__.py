@@ -24,6 +24,8 @@ COMMANDS: dict[str, str] = {
     "bench": "curvitrack.cli.bench:bench",
     "predict": "curvitrack.cli.predict:predict",
     "evaluate": "curvitrack.cli.evaluate:evaluate",
+    "predict": "curvitrack.cli.predict:predict",
+    "evaluate": "curvitrack.cli.evaluate:evaluate",
 }
 
 

@@ -1,0 +1,107 @@
+"""``curvitrack evaluate``: xy prediction errors of several methods on one log (Table I layout)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from curvitrack.configbase import require_finite
+
+
+def format_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
+    """Markdown table: horizon, method, mean / max / std [m], count."""
+    lines = [
+        "| horizon [s] | method | mean [m] | max [m] | std [m] | n |",
+        "|---|---|---|---|---|---|",
+    ]
+    for horizon, methods in results.items():
+        for method, s in methods.items():
+            lines.append(
+                f"| {horizon} | {method} | {s['mean']:.3f} | {s['max']:.3f} | "
+                f"{s['std']:.3f} | {s['count']} |"
+            )
+    return "\n".join(lines)
+
+
+def horizon_key(h: float) -> str:
+    """``1.0 -> "1"``, ``0.5 -> "0.5"``: the JSON key of a horizon."""
+    return f"{h:g}"
+
+
+@click.command()
+@click.argument("log", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option(
+    "--truth",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="Ground-truth pose log (default: the log's own later poses).",
+)
+@click.option(
+    "--methods",
+    default="curvitrack,lkf12,ukf3d",
+    show_default=True,
+    help="Comma-separated predictors.",
+)
+@click.option("--horizons", default="1,2", show_default=True, help="Comma-separated horizons [s].")
+@click.option(
+    "--sensors",
+    "sensors_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Sensor folder for the baselines' extra sensors (see `predict`).",
+)
+@click.option(
+    "--warmup",
+    type=float,
+    default=5.0,
+    show_default=True,
+    help="Predictions issued in the first WARMUP seconds are not scored [s].",
+)
+@click.option(
+    "--every",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Score at most one prediction per EVERY seconds (0: every row) [s].",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+def evaluate(
+    log: Path,
+    truth: Path | None,
+    methods: str,
+    horizons: str,
+    sensors_dir: Path | None,
+    warmup: float,
+    every: float,
+    as_json: bool,
+) -> None:
+    """Score each method's xy predictions at each horizon: mean, max and std of the error."""
+    from curvitrack.cli.predict import measurement_stream
+    from curvitrack.io.poselog import read_pose_log
+    from curvitrack.prediction.registry import check_method, make_predictor, method_config
+    from curvitrack.studies.prediction_metrics import evaluate as score
+    from curvitrack.studies.prediction_metrics import parse_horizons
+
+    names = [check_method(name.strip()) for name in methods.split(",") if name.strip()]
+    h = parse_horizons(horizons)
+    warmup = require_finite("--warmup", warmup, non_negative=True)
+    every = require_finite("--every", every, non_negative=True)
+    results: dict[str, dict[str, dict[str, float]]] = {horizon_key(x): {} for x in h}
+    used = {}
+    for name in names:
+        poses, stream, sensors = measurement_stream(log, name, sensors_dir)
+        reference = read_pose_log(truth) if truth is not None else poses
+        predictor = make_predictor(name, method_config(name, sensors))
+        stats = score(predictor, stream, reference, h, warmup_s=warmup, every_s=every)
+        for horizon, s in stats.items():
+            results[horizon_key(horizon)][name] = s.as_dict()
+        used[name] = {"sensors": list(sensors), "rejected": dict(predictor.rejections)}
+    if as_json:
+        click.echo(json.dumps({"warmup_s": warmup, "horizons": results, "methods": used}, indent=2))
+        return
+    click.echo(f"warm-up: {warmup:g} s not scored; truth: {truth or 'the log itself'}")
+    for name, info in used.items():
+        click.echo(
+            f"{name}: sensors {', '.join(info['sensors'])}; rejected {info['rejected'] or 'none'}"
+        )
+    click.echo(format_table(results))
