@@ -24,8 +24,6 @@ COMMANDS: dict[str, str] = {
     "bench": "curvitrack.cli.bench:bench",
     "predict": "curvitrack.cli.predict:predict",
     "evaluate": "curvitrack.cli.evaluate:evaluate",
-    "predict": "curvitrack.cli.predict:predict",
-    "evaluate": "curvitrack.cli.evaluate:evaluate",
 }
 
 
