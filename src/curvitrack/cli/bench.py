@@ -10,6 +10,7 @@ from curvitrack.cli import LazyGroup
 BENCHMARKS: dict[str, str] = {
     "quadrotor": "curvitrack.benchmarks.quadrotor:quadrotor",
     "sim-vessel": "curvitrack.benchmarks.sim_vessel:sim_vessel",
+    "predictor": "curvitrack.benchmarks.predictor:predictor",
     "mpc": "curvitrack.benchmarks.mpc:mpc",
     "chase": "curvitrack.benchmarks.chase:chase",
 }
