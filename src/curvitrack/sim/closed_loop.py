@@ -94,10 +94,12 @@ class ChaseConfig(Config):
         description="time [s] at which a landing is requested (the study draws it at random while "
         "following); None: follow only",
     )
-    uav_start_lead: float = Field(
-        2.0,
+    uav_start_lead: float | None = Field(
+        None,
         description="the UAV starts hovering at the follow height this far ahead of the deck along "
-        "its heading [m], so that the deck passes below while the UAV speeds up (chosen here)",
+        "its heading [m], so that the deck passes below while the UAV speeds up; None: speed^2 / "
+        "(2 a_max), the distance the deck gains while the UAV accelerates at the MPC's horizontal "
+        "acceleration bound to the vessel's speed",
     )
     vessel_sim: VesselSimConfig = VesselSimConfig()
     uav: UAVSimConfig = UAVSimConfig()
@@ -261,9 +263,12 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
     m = config.mission
     deck0 = vessel.deck()
     s0 = vessel.state
+    lead = config.uav_start_lead
+    if lead is None:
+        lead = config.speed**2 / (2.0 * config.mpc.constraints.horizontal.acceleration)
     start = (
-        s0.x + config.uav_start_lead * math.cos(s0.heading),
-        s0.y + config.uav_start_lead * math.sin(s0.heading),
+        s0.x + lead * math.cos(s0.heading),
+        s0.y + lead * math.sin(s0.heading),
         deck0.z + m.gear_height + m.follow_height,
     )
     uav = UAVSimulator(config.uav, config.mpc.constraints, start, vessel.heading)
