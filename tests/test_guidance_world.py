@@ -98,17 +98,13 @@ def test_same_seed_same_run_different_seed_different_waves():
     np.testing.assert_array_equal(a.x, c.x)
 
 
-def test_coriolis_switch_changes_the_run():
-    """The same hull and damping with and without VRX's unapplied Coriolis: without it the hull
-    never side-slips; with it the hull drifts outward in every turn."""
-    with_c = simulate_vessel("triangle", "wamv-gazebo11", 1.5, 60.0, 0, "calm")
-    without = simulate_vessel("triangle", "wamv-vrx-nocoriolis", 1.5, 60.0, 0, "calm")
-    assert np.max(np.abs(without.sway)) == 0.0
-    assert np.max(np.abs(with_c.sway)) > 0.1
-    # the triangle turns left (CCW): in the corners (heading rate above half of U / R) the hull
-    # slides to the right, v < 0; the sway lags the turn entry by its time constant m / Yv
-    corners = with_c.heading_rate > 0.5 * 1.5 / 10.0
-    assert np.mean(with_c.sway[corners] < 0.0) > 0.9
+def test_hull_side_slips_outward_in_the_corners():
+    """Rigid-body Coriolis: in the triangle's left (CCW) corners (heading rate above half of U / R)
+    the hull slides to the right, v < 0; the sway lags the turn entry by its time constant m / Yv."""
+    run = simulate_vessel("triangle", "wamv-gazebo11", 1.5, 60.0, 0, "calm")
+    corners = run.heading_rate > 0.5 * 1.5 / 10.0
+    assert np.max(np.abs(run.sway)) > 0.1
+    assert np.mean(run.sway[corners] < 0.0) > 0.9
 
 
 @pytest.mark.parametrize(
@@ -117,7 +113,7 @@ def test_coriolis_switch_changes_the_run():
         ({"scenario": "circle"}, "valid scenarios: figure8, triangle, lawnmower"),
         (
             {"vessel": "boat"},
-            "valid vessels: wamv, wamv-gazebo11, wamv-vrx-nocoriolis, otter, fast",
+            "valid vessels: wamv, wamv-gazebo11, otter, fast",
         ),
         ({"sea_state": "storm"}, "valid sea states: calm, vrx-task, moderate, rough"),
         ({"speed": float("nan")}, "speed must be finite"),

@@ -62,21 +62,32 @@ def test_steady_turn_sideslips_outward():
     assert mirror.sway == pytest.approx(-end.sway, rel=1e-6)
 
 
-def test_coriolis_switch_changes_turning():
-    """VRX's unapplied Coriolis (osrf/vrx#441) makes the hull turn without any sideslip; with the
-    same damping and Coriolis applied the hull drifts outward and the surge drops in the turn."""
-    with_c = VesselModel(vessel_preset("wamv-gazebo11"))
-    without = VesselModel(vessel_preset("wamv-vrx-nocoriolis"))
-    a = run(with_c, (150.0, 200.0), 150.0)
-    b = run(without, (150.0, 200.0), 150.0)
-    assert b.sway == 0.0
-    assert a.sway < -0.05
-    # without Coriolis surge is the straight-line balance; with it the turn costs speed
-    assert b.surge == pytest.approx(with_c.steady_surge_speed(350.0), rel=1e-4)
-    assert a.surge < b.surge - 0.05
-    radius_a = math.hypot(a.surge, a.sway) / a.yaw_rate
-    radius_b = b.surge / b.yaw_rate
-    assert abs(radius_a - radius_b) > 0.5
+def test_added_mass_coriolis_switch_changes_turning():
+    """VRX's Gazebo-11 plugin computes the added-mass Coriolis C_A but never applies it
+    (osrf/vrx#441). With added mass (the Otter) the switch changes the turn; the rigid-body
+    Coriolis stays on either way, so both hulls still slide outward (v < 0 in a left turn)."""
+    params = vessel_preset("otter")
+    with_ca = VesselModel(params)
+    without = VesselModel(params.model_copy(update={"apply_added_mass_coriolis": False}))
+    a = run(with_ca, (60.0, 90.0), 120.0)
+    b = run(without, (60.0, 90.0), 120.0)
+    assert a.sway < -0.01 and b.sway < -0.01
+    # each settles on its own steady sway balance Yv v + Yvv |v| v = -(m [+ a11]) u r
+    assert a.sway == pytest.approx(with_ca.steady_sway(a.surge, a.yaw_rate), rel=1e-3)
+    assert b.sway == pytest.approx(without.steady_sway(b.surge, b.yaw_rate), rel=1e-3)
+    # with C_A the surge equation has (m + a22) v r instead of m v r; v r < 0 in the turn, so the
+    # added mass brakes the surge more
+    assert a.surge < b.surge - 0.01
+
+
+def test_switch_changes_nothing_without_added_mass():
+    """VRX's WAM-V has zero added mass, so C_A = 0 and the switch is a no-op there."""
+    params = vessel_preset("wamv")
+    a = run(VesselModel(params), (150.0, 200.0), 60.0)
+    b = run(VesselModel(params.model_copy(update={"apply_added_mass_coriolis": False})),
+            (150.0, 200.0), 60.0)
+    assert a == b
+    assert a.sway < -0.01  # rigid-body Coriolis: outward slide in a left turn
 
 
 def test_otter_yaw_inertia_matches_fossen_autopilot():

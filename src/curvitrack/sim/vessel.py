@@ -12,8 +12,10 @@ D(nu) nu = [Xu u + Xuu|u|u, Yv v + Yvv|v|v, Nr r + Nrr|r|r] (magnitudes), and wr
     (m + a22) v_dot =    - (m + a11) u r - Yv v - Yvv |v| v
     (Izz + a66) r_dot = N + (a11 - a22) u v - Nr r - Nrr |r| r      (Munk moment optional)
 
-The Coriolis/centripetal terms are dropped when ``apply_coriolis`` is False (VRX Gazebo-11,
-osrf/vrx#441). Thrust: tau = [Fl + Fr, 0, (Fr - Fl) b] with b the thrusters' lateral offset,
+The added-mass parts of the Coriolis/centripetal terms (a22 v r, a11 u r and the Munk moment)
+are dropped when ``apply_added_mass_coriolis`` is False, as VRX's Gazebo-11 plugin does
+(osrf/vrx#441); the rigid-body parts (m v r, m u r) always act, as Gazebo's physics integrates
+them. Thrust: tau = [Fl + Fr, 0, (Fr - Fl) b] with b the thrusters' lateral offset,
 each force saturated to [-max_reverse, max_forward] and optionally lagging its command with a
 first-order time constant. Kinematics in the world frame (ENU, heading CCW from east)::
 
@@ -64,10 +66,11 @@ class VesselModel:
         self._m11 = p.mass + p.added_mass_surge
         self._m22 = p.mass + p.added_mass_sway
         self._m66 = p.izz + p.added_mass_yaw
-        coriolis = 1.0 if p.apply_coriolis else 0.0
-        self._c_surge = coriolis * self._m22  # coefficient of v r in surge
-        self._c_sway = coriolis * self._m11  # coefficient of -u r in sway
-        self._c_munk = coriolis * (p.added_mass_surge - p.added_mass_sway) if p.munk_moment else 0.0
+        added = 1.0 if p.apply_added_mass_coriolis else 0.0
+        self._c_surge = p.mass + added * p.added_mass_sway  # coefficient of v r in surge
+        self._c_sway = p.mass + added * p.added_mass_surge  # coefficient of -u r in sway
+        munk = added if p.munk_moment else 0.0
+        self._c_munk = munk * (p.added_mass_surge - p.added_mass_sway)
         self._lag = p.thruster_time_constant
         self._f_max = p.max_forward_thrust
         self._f_rev = p.max_reverse_thrust
@@ -171,7 +174,7 @@ class VesselModel:
     def steady_sway(self, surge: float, yaw_rate: float) -> float:
         """Sway velocity [m/s] of a steady turn: Yv v + Yvv |v| v = -(m + a11) u r (sway balance).
 
-        Negative (outward) for a left turn at forward speed; 0 without Coriolis forces.
+        Negative (outward) for a left turn at forward speed.
         """
         p = self.params
         force = -self._c_sway * surge * yaw_rate

@@ -12,8 +12,6 @@ Presets (:data:`VESSEL_PRESETS`):
   thrusters 250 N forward / 100 N reverse; Coriolis applied (the physical default).
 - ``wamv-gazebo11``: the Gazebo-11 VRX set (xU 51.3, xUU 72.4, yV 40, yVV 0, nR 400, nRR 0),
   Coriolis applied.
-- ``wamv-vrx-nocoriolis``: the Gazebo-11 set exactly as VRX runs it: its plugin computes but
-  never applies the Coriolis matrix (osrf/vrx#441), so the hull does not side-slip in turns.
 - ``otter``: Maritime Robotics Otter after Fossen's PythonVehicleSimulator (``otter.py``).
 - ``fast``: a WAM-V hull (current VRX damping) with thrusters strong enough to hold 5 m/s in
   turns, for the paper's high-speed chase.
@@ -47,15 +45,19 @@ class VesselParams(Config):
     sway_quadratic: float = Field(ge=0, description="quadratic sway damping -Yvv [N s^2/m^2]")
     yaw_linear: float = Field(ge=0, description="linear yaw damping -Nr [N m s]")
     yaw_quadratic: float = Field(ge=0, description="quadratic yaw damping -Nrr [N m s^2]")
-    apply_coriolis: bool = Field(
+    apply_added_mass_coriolis: bool = Field(
         default=True,
-        description="apply rigid-body and added-mass Coriolis/centripetal forces (physics); "
-        "False reproduces VRX's Gazebo-11 plugin, which never applies them (osrf/vrx#441)",
+        description="apply the added-mass Coriolis/centripetal forces C_A(nu) nu and the Munk "
+        "moment (physics); False reproduces VRX's Gazebo-11 dynamics plugin, which computes C_A "
+        "but never applies it (osrf/vrx#441, PR #466). The rigid-body Coriolis C_RB is always "
+        "applied: in Gazebo the physics engine integrates the rigid body in the world frame. With "
+        "VRX's zero added mass the switch changes nothing; it matters for hulls with added mass",
     )
     munk_moment: bool = Field(
         default=True,
-        description="keep the added-mass Munk moment (Xudot - Yvdot) u v in yaw; Fossen's Otter "
-        "model drops it because it is not balanced by nonlinear damping there",
+        description="keep the added-mass Munk moment (Xudot - Yvdot) u v in yaw (only with "
+        "apply_added_mass_coriolis); Fossen's Otter model drops it because it is not balanced by "
+        "nonlinear damping there",
     )
     thruster_lateral_offset: float = Field(
         gt=0, description="lateral distance of each thruster from the centreline [m]"
@@ -137,12 +139,10 @@ _OTTER_M66 = _OTTER_IZZ + 1.7 * _OTTER_IZZ_CG
 _OTTER_UMAX = 6.0 * 0.5144  # Fossen: max speed 6 kn, used to set Xu
 
 VESSEL_PRESETS: dict[str, VesselParams] = {
-    "wamv": VesselParams(name="wamv", **_VRX_WAMV_HULL, **_VRX_NEW_DAMPING, apply_coriolis=True),
+    "wamv": VesselParams(name="wamv", **_VRX_WAMV_HULL, **_VRX_NEW_DAMPING),
     "wamv-gazebo11": VesselParams(
-        name="wamv-gazebo11", **_VRX_WAMV_HULL, **_VRX_GAZEBO11_DAMPING, apply_coriolis=True
-    ),
-    "wamv-vrx-nocoriolis": VesselParams(
-        name="wamv-vrx-nocoriolis", **_VRX_WAMV_HULL, **_VRX_GAZEBO11_DAMPING, apply_coriolis=False
+        name="wamv-gazebo11", **_VRX_WAMV_HULL, **_VRX_GAZEBO11_DAMPING,
+        apply_added_mass_coriolis=False,  # as VRX's Gazebo-11 plugin runs (osrf/vrx#441)
     ),
     "otter": VesselParams(
         name="otter",
@@ -173,7 +173,6 @@ VESSEL_PRESETS: dict[str, VesselParams] = {
         name="fast",
         **{**_VRX_WAMV_HULL, "max_forward_thrust": 2700.0, "max_reverse_thrust": 1080.0},
         **_VRX_NEW_DAMPING,
-        apply_coriolis=True,
     ),
 }
 
