@@ -1,0 +1,63 @@
+"""``curvitrack simulate``: one vessel run with waves and sensors, written as CSV logs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from curvitrack.configbase import require_finite
+from curvitrack.errors import InputError
+
+
+def _names(text: str) -> list[str]:
+    return [name.strip() for name in text.split(",") if name.strip()]
+
+
+@click.command()
+@click.option("--scenario", required=True, help="Path: figure8, triangle or lawnmower.")
+@click.option("--vessel", default="wamv", show_default=True,
+              help="Vessel preset (wamv, wamv-gazebo11, otter, fast, ...).")
+@click.option("--speed", type=float, required=True, help="Commanded speed [m/s].")
+@click.option("--duration", type=float, required=True, help="Simulated time [s].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of waves and sensor noise.")
+@click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
+@click.option("--sensors", "sensor_names", default="apriltag,uvdar,gnss,imu", show_default=True,
+              help="Comma-separated sensors to simulate (empty: truth only).")
+@click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="Folder for truth.csv and one CSV per sensor.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def simulate(scenario: str, vessel: str, speed: float, duration: float, seed: int, sea_state: str,
+             sensor_names: str, out: Path, quiet: bool) -> None:
+    """Simulate a vessel following a path in waves, with the deck sensors.
+
+    Writes OUT/truth.csv (pose log plus vx, vy, vz, heading_rate, roll, pitch, surge, sway),
+    one log per sensor (apriltag.csv, uvdar.csv: pose logs of the detections seen by a camera
+    on a UAV following the deck; gnss.csv, imu.csv: communicated vessel data) and run.json with
+    the settings. Same seed, same files.
+    """
+    from curvitrack.io.poselog import write_pose_log
+    from curvitrack.io.sensor_logs import write_sensor_folder
+    from curvitrack.sim.sensors import SENSOR_NAMES, simulate_sensors
+    from curvitrack.sim.world import simulate_vessel
+
+    require_finite("--speed", speed, positive=True)
+    require_finite("--duration", duration, positive=True)
+    if seed < 0:
+        raise InputError(f"--seed must be >= 0, got {seed}")
+    names = _names(sensor_names)
+    unknown = [name for name in names if name not in SENSOR_NAMES]
+    if unknown:
+        raise InputError(f"--sensors: unknown sensor(s) {', '.join(unknown)}; "
+                         f"valid sensors: {', '.join(SENSOR_NAMES)}")
+    truth = simulate_vessel(scenario, vessel, speed, duration, seed, sea_state, progress=not quiet)
+    written = {"truth": write_pose_log(out / "truth.csv", truth.to_pose_log())}
+    if names:
+        logs = simulate_sensors(truth, names=names, seed=seed)
+        written.update(write_sensor_folder(out, logs))
+    settings = {"scenario": scenario, "vessel": vessel, "speed": speed, "duration": duration,
+                "seed": seed, "sea_state": sea_state, "sensors": names}
+    (out / "run.json").write_text(json.dumps(settings, indent=2) + "\n")
+    for name, path in written.items():
+        click.echo(f"{name:>9}: {path}")
