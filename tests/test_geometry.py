@@ -28,7 +28,9 @@ def test_wrap_to_pi_range_and_equivalence(a):
 
 def test_wrap_to_pi_edges_and_arrays():
     assert wrap_to_pi(math.pi) == -math.pi
-    np.testing.assert_allclose(wrap_to_pi(np.array([0.0, 3 * math.pi, -3 * math.pi])), [0, -math.pi, -math.pi])
+    np.testing.assert_allclose(
+        wrap_to_pi(np.array([0.0, 3 * math.pi, -3 * math.pi])), [0, -math.pi, -math.pi]
+    )
     assert math.isclose(angle_difference(math.pi - 0.1, -math.pi + 0.1), -0.2, abs_tol=1e-12)
     assert math.isclose(unwrap_near(-math.pi + 0.1, math.pi - 0.1), math.pi + 0.1, abs_tol=1e-12)
 

@@ -6,9 +6,13 @@ from curvitrack.io.poselog import PoseLog, write_pose_log
 
 def test_plot_writes_png(tmp_path, capsys):
     t = np.linspace(0, 10, 101)
-    a = write_pose_log(tmp_path / "truth.csv", PoseLog(t=t, x=np.cos(t), y=np.sin(t), z=0 * t, heading=t))
-    b = write_pose_log(tmp_path / "tag.csv", PoseLog(t=t[::3], x=np.cos(t[::3]) + 0.05,
-                                                     y=np.sin(t[::3]), z=0 * t[::3], heading=t[::3]))
+    a = write_pose_log(
+        tmp_path / "truth.csv", PoseLog(t=t, x=np.cos(t), y=np.sin(t), z=0 * t, heading=t)
+    )
+    b = write_pose_log(
+        tmp_path / "tag.csv",
+        PoseLog(t=t[::3], x=np.cos(t[::3]) + 0.05, y=np.sin(t[::3]), z=0 * t[::3], heading=t[::3]),
+    )
     out = tmp_path / "paths.png"
     assert main(["plot", str(a), str(b), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

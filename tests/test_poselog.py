@@ -9,8 +9,9 @@ from curvitrack.io.poselog import PoseLog, read_pose_log, write_pose_log
 
 def _log(n=50):
     t = np.linspace(0.0, 4.9, n)
-    return PoseLog(t=t, x=np.cos(t), y=np.sin(t), z=0.1 * t, heading=t + math.pi / 2,
-                   extras={"vx": -np.sin(t)})
+    return PoseLog(
+        t=t, x=np.cos(t), y=np.sin(t), z=0.1 * t, heading=t + math.pi / 2, extras={"vx": -np.sin(t)}
+    )
 
 
 def test_round_trip(tmp_path):
@@ -31,7 +32,7 @@ def _write(tmp_path, text):
 
 def test_missing_column_is_named(tmp_path):
     path = _write(tmp_path, "t,x,y,heading\n0,0,0,0\n")
-    with pytest.raises(InputError, match="missing column.*z"):
+    with pytest.raises(InputError, match=r"missing column.*z"):
         read_pose_log(path)
 
 
@@ -55,7 +56,11 @@ def test_skip_bad_counts_reasons(tmp_path):
     )
     log = read_pose_log(path, skip_bad=True)
     assert list(log.t) == [0.0, 2.0]
-    assert log.skipped.counts == {"repeated timestamp": 1, "non-numeric x": 1, "unsorted timestamp": 1}
+    assert log.skipped.counts == {
+        "repeated timestamp": 1,
+        "non-numeric x": 1,
+        "unsorted timestamp": 1,
+    }
     assert "first at line 3" in log.skipped.summary()
 
 

@@ -6,8 +6,24 @@ from curvitrack.io.sensor_logs import read_sensor_folder
 
 
 def _run(out, seed=3):
-    return main(["simulate", "--scenario", "triangle", "--vessel", "wamv", "--speed", "1.2",
-                 "--duration", "20", "--seed", str(seed), "--out", str(out), "--quiet"])
+    return main(
+        [
+            "simulate",
+            "--scenario",
+            "triangle",
+            "--vessel",
+            "wamv",
+            "--speed",
+            "1.2",
+            "--duration",
+            "20",
+            "--seed",
+            str(seed),
+            "--out",
+            str(out),
+            "--quiet",
+        ]
+    )
 
 
 def test_simulate_writes_truth_and_sensor_logs(tmp_path):
@@ -29,7 +45,9 @@ def test_same_seed_same_files_other_seed_differs(tmp_path):
     assert _run(tmp_path / "c", seed=4) == 0
     for name in ("truth.csv", "apriltag.csv", "uvdar.csv", "gnss.csv", "imu.csv"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
-    assert (tmp_path / "a" / "apriltag.csv").read_bytes() != (tmp_path / "c" / "apriltag.csv").read_bytes()
+    assert (tmp_path / "a" / "apriltag.csv").read_bytes() != (
+        tmp_path / "c" / "apriltag.csv"
+    ).read_bytes()
 
 
 def test_bad_options_are_one_line_errors(tmp_path, capsys):
@@ -44,9 +62,37 @@ def test_bad_options_are_one_line_errors(tmp_path, capsys):
         assert main(base + extra) == 2
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err
-    assert main(["simulate", "--scenario", "figure8", "--speed", "nan", "--duration", "5",
-                 "--out", str(tmp_path / "x")]) == 2
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                "figure8",
+                "--speed",
+                "nan",
+                "--duration",
+                "5",
+                "--out",
+                str(tmp_path / "x"),
+            ]
+        )
+        == 2
+    )
     assert "--speed must be finite" in capsys.readouterr().err
-    assert main(["simulate", "--scenario", "figure8", "--speed", "9", "--duration", "5",
-                 "--out", str(tmp_path / "x")]) == 2
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                "figure8",
+                "--speed",
+                "9",
+                "--duration",
+                "5",
+                "--out",
+                str(tmp_path / "x"),
+            ]
+        )
+        == 2
+    )
     assert "can follow paths at up to" in capsys.readouterr().err

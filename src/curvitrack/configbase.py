@@ -57,7 +57,9 @@ def load_config(model: type[ConfigT], path: str | Path) -> ConfigT:
     return build_config(model, values, source=str(path))
 
 
-def require_finite(name: str, value: float, *, positive: bool = False, non_negative: bool = False) -> float:
+def require_finite(
+    name: str, value: float, *, positive: bool = False, non_negative: bool = False
+) -> float:
     """Check one number given outside a config (e.g. a CLI option); return it as a float."""
     try:
         number = float(value)

@@ -35,7 +35,7 @@ def unwrap_near(angle: float, reference: float) -> float:
 
 
 def heading_from_nautical_deg(course_deg: ArrayLike) -> NDArray[np.float64] | float:
-    """Convert a nautical heading (deg, clockwise from north) to an ENU heading (rad, CCW from east)."""
+    """Nautical heading (deg, clockwise from north) -> ENU heading (rad, CCW from east)."""
     return wrap_to_pi(np.deg2rad(90.0 - np.asarray(course_deg, dtype=float)))
 
 
@@ -58,7 +58,7 @@ def world_to_body_xy(heading: ArrayLike, vx_world: ArrayLike, vy_world: ArrayLik
 
 
 def rotation_zyx(roll: float, pitch: float, yaw: float) -> NDArray[np.float64]:
-    """Rotation matrix ``R_wb`` (3 x 3) from ZYX Euler angles [rad]: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    """Rotation ``R_wb`` (3 x 3) from ZYX Euler angles [rad]: R = Rz(yaw) Ry(pitch) Rx(roll)."""
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)

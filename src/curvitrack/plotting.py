@@ -8,14 +8,16 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-from curvitrack.io.poselog import PoseLog  # noqa: E402
+from curvitrack.io.poselog import PoseLog
 
 
-def new_figure(ncols: int = 1, *, width: float = 6.4, height: float = 5.2) -> tuple[Figure, list[Axes]]:
+def new_figure(
+    ncols: int = 1, *, width: float = 6.4, height: float = 5.2
+) -> tuple[Figure, list[Axes]]:
     """A figure with ``ncols`` axes side by side."""
     fig, axes = plt.subplots(1, ncols, figsize=(width * ncols, height), squeeze=False)
     return fig, list(axes[0])
@@ -40,7 +42,9 @@ def draw_path(ax: Axes, log: PoseLog, label: str, *, as_line: bool) -> None:
     ax.plot(log.x[:1], log.y[:1], "o", color=line.get_color(), ms=6, mfc="none")
 
 
-def plot_paths(logs: Sequence[tuple[str, PoseLog]], out: str | Path, *, title: str | None = None) -> Path:
+def plot_paths(
+    logs: Sequence[tuple[str, PoseLog]], out: str | Path, *, title: str | None = None
+) -> Path:
     """xy plot of several pose logs, equal axes; the first one as a line, the rest as points."""
     fig, (ax,) = new_figure()
     for index, (label, log) in enumerate(logs):

@@ -16,14 +16,17 @@ TARGET_S = 2.0
 
 
 @click.command("sim-vessel")
-@click.option("--duration", type=float, default=600.0, show_default=True, help="Simulated time [s].")
+@click.option(
+    "--duration", type=float, default=600.0, show_default=True, help="Simulated time [s]."
+)
 @click.option("--repeats", type=int, default=5, show_default=True, help="Timed runs.")
 @click.option("--scenario", default="figure8", show_default=True)
 @click.option("--vessel", default="wamv", show_default=True)
 @click.option("--speed", type=float, default=1.3, show_default=True)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def sim_vessel(duration: float, repeats: int, scenario: str, vessel: str, speed: float,
-               as_json: bool) -> None:
+def sim_vessel(
+    duration: float, repeats: int, scenario: str, vessel: str, speed: float, as_json: bool
+) -> None:
     """Time a full vessel run (dynamics, guidance, waves) plus all sensors."""
     from curvitrack.configbase import require_finite
     from curvitrack.sim.sensors import SENSOR_NAMES, simulate_sensors
@@ -60,11 +63,15 @@ def sim_vessel(duration: float, repeats: int, scenario: str, vessel: str, speed:
     if as_json:
         click.echo(json.dumps(result))
         return
-    click.echo(f"sim-vessel: {duration:.0f} s of {vessel} on {scenario} at {speed} m/s, "
-               f"waves + sensors {', '.join(SENSOR_NAMES)}; {repeats} runs")
-    click.echo(f"  total            median {full.median:.3f} s  max {full.max:.3f} s  "
-               f"(target <= {result['target_s']:.2f} s) -> "
-               f"{'OK' if full.median <= result['target_s'] else 'MISSED'}")
+    click.echo(
+        f"sim-vessel: {duration:.0f} s of {vessel} on {scenario} at {speed} m/s, "
+        f"waves + sensors {', '.join(SENSOR_NAMES)}; {repeats} runs"
+    )
+    click.echo(
+        f"  total            median {full.median:.3f} s  max {full.max:.3f} s  "
+        f"(target <= {result['target_s']:.2f} s) -> "
+        f"{'OK' if full.median <= result['target_s'] else 'MISSED'}"
+    )
     click.echo(f"  vessel + waves   median {vessel_only.median:.3f} s")
     click.echo(f"  sensors          median {sensors_only.median:.3f} s")
     click.echo(f"  real-time factor {result['real_time_factor']:.0f}")

@@ -24,6 +24,8 @@ COMMANDS: dict[str, str] = {
     "bench": "curvitrack.cli.bench:bench",
     "predict": "curvitrack.cli.predict:predict",
     "evaluate": "curvitrack.cli.evaluate:evaluate",
+    "tune": "curvitrack.cli.tune:tune",
+    "study": "curvitrack.cli.study:study",
 }
 
 
@@ -44,10 +46,12 @@ class LazyGroup(click.Group):
         return super().get_command(ctx, cmd_name)
 
 
-@click.group(cls=LazyGroup, lazy_commands=COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(
+    cls=LazyGroup, lazy_commands=COMMANDS, context_settings={"help_option_names": ["-h", "--help"]}
+)
 @click.version_option(__version__, prog_name="curvitrack")
 def cli() -> None:
-    """Predict, chase and land on a fast turning USV; simulate it; reproduce the CurviTrack paper."""
+    """Predict, chase and land on a fast turning USV; simulate it; reproduce the paper."""
 
 
 def main(argv: list[str] | None = None) -> int:

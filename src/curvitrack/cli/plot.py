@@ -11,8 +11,13 @@ from curvitrack.errors import InputError
 
 @click.command()
 @click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", "out", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="PNG file to write.")
+@click.option(
+    "--out",
+    "out",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="PNG file to write.",
+)
 @click.option("--skip-bad", is_flag=True, help="Skip (and count) bad rows instead of stopping.")
 @click.option("--title", default=None, help="Figure title (default: the file names).")
 def plot(logs: tuple[Path, ...], out: Path, skip_bad: bool, title: str | None) -> None:

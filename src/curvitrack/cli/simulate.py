@@ -17,19 +17,43 @@ def _names(text: str) -> list[str]:
 
 @click.command()
 @click.option("--scenario", required=True, help="Path: figure8, triangle or lawnmower.")
-@click.option("--vessel", default="wamv", show_default=True,
-              help="Vessel preset (wamv, wamv-gazebo11, otter, fast, ...).")
+@click.option(
+    "--vessel",
+    default="wamv",
+    show_default=True,
+    help="Vessel preset (wamv, wamv-gazebo11, otter, fast, ...).",
+)
 @click.option("--speed", type=float, required=True, help="Commanded speed [m/s].")
 @click.option("--duration", type=float, required=True, help="Simulated time [s].")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of waves and sensor noise.")
+@click.option(
+    "--seed", type=int, default=0, show_default=True, help="Seed of waves and sensor noise."
+)
 @click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
-@click.option("--sensors", "sensor_names", default="apriltag,uvdar,gnss,imu", show_default=True,
-              help="Comma-separated sensors to simulate (empty: truth only).")
-@click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path),
-              help="Folder for truth.csv and one CSV per sensor.")
+@click.option(
+    "--sensors",
+    "sensor_names",
+    default="apriltag,uvdar,gnss,imu",
+    show_default=True,
+    help="Comma-separated sensors to simulate (empty: truth only).",
+)
+@click.option(
+    "--out",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Folder for truth.csv and one CSV per sensor.",
+)
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def simulate(scenario: str, vessel: str, speed: float, duration: float, seed: int, sea_state: str,
-             sensor_names: str, out: Path, quiet: bool) -> None:
+def simulate(
+    scenario: str,
+    vessel: str,
+    speed: float,
+    duration: float,
+    seed: int,
+    sea_state: str,
+    sensor_names: str,
+    out: Path,
+    quiet: bool,
+) -> None:
     """Simulate a vessel following a path in waves, with the deck sensors.
 
     Writes OUT/truth.csv (pose log plus vx, vy, vz, heading_rate, roll, pitch, surge, sway),
@@ -49,15 +73,24 @@ def simulate(scenario: str, vessel: str, speed: float, duration: float, seed: in
     names = _names(sensor_names)
     unknown = [name for name in names if name not in SENSOR_NAMES]
     if unknown:
-        raise InputError(f"--sensors: unknown sensor(s) {', '.join(unknown)}; "
-                         f"valid sensors: {', '.join(SENSOR_NAMES)}")
+        raise InputError(
+            f"--sensors: unknown sensor(s) {', '.join(unknown)}; "
+            f"valid sensors: {', '.join(SENSOR_NAMES)}"
+        )
     truth = simulate_vessel(scenario, vessel, speed, duration, seed, sea_state, progress=not quiet)
     written = {"truth": write_pose_log(out / "truth.csv", truth.to_pose_log())}
     if names:
         logs = simulate_sensors(truth, names=names, seed=seed)
         written.update(write_sensor_folder(out, logs))
-    settings = {"scenario": scenario, "vessel": vessel, "speed": speed, "duration": duration,
-                "seed": seed, "sea_state": sea_state, "sensors": names}
+    settings = {
+        "scenario": scenario,
+        "vessel": vessel,
+        "speed": speed,
+        "duration": duration,
+        "seed": seed,
+        "sea_state": sea_state,
+        "sensors": names,
+    }
     (out / "run.json").write_text(json.dumps(settings, indent=2) + "\n")
     for name, path in written.items():
         click.echo(f"{name:>9}: {path}")

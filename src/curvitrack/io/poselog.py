@@ -49,14 +49,18 @@ class PoseLog:
         n = len(self.t)
         for name in (*POSE_COLUMNS[1:], *self.extras):
             if len(self.column(name)) != n:
-                raise InputError(f"pose log column {name} has {len(self.column(name))} values, t has {n}")
+                raise InputError(
+                    f"pose log column {name} has {len(self.column(name))} values, t has {n}"
+                )
         for name in POSE_COLUMNS:
             if not np.all(np.isfinite(getattr(self, name))):
                 bad = int(np.flatnonzero(~np.isfinite(getattr(self, name)))[0])
                 raise InputError(f"pose log column {name} is not finite at row {bad}")
         if n > 1 and not np.all(np.diff(self.t) > 0):
             bad = int(np.flatnonzero(np.diff(self.t) <= 0)[0]) + 1
-            raise InputError(f"pose log time is not strictly increasing at row {bad} (t = {self.t[bad]})")
+            raise InputError(
+                f"pose log time is not strictly increasing at row {bad} (t = {self.t[bad]})"
+            )
 
     def __len__(self) -> int:
         return len(self.t)
@@ -74,7 +78,10 @@ class PoseLog:
     def select(self, mask: NDArray[np.bool_] | NDArray[np.int_]) -> PoseLog:
         """Rows chosen by a boolean mask or index array, as a new log."""
         return PoseLog(
-            t=self.t[mask], x=self.x[mask], y=self.y[mask], z=self.z[mask],
+            t=self.t[mask],
+            x=self.x[mask],
+            y=self.y[mask],
+            z=self.z[mask],
             heading=self.heading[mask],
             extras={name: values[mask] for name, values in self.extras.items()},
         )
@@ -95,8 +102,13 @@ def read_pose_log(path: str | Path, *, skip_bad: bool = False) -> PoseLog:
         raise InputError(f"{path}: pose log has no usable rows ({report.summary()})")
     extras = {name: values for name, values in columns.items() if name not in POSE_COLUMNS}
     return PoseLog(
-        t=columns["t"], x=columns["x"], y=columns["y"], z=columns["z"],
-        heading=columns["heading"], extras=extras, skipped=report,
+        t=columns["t"],
+        x=columns["x"],
+        y=columns["y"],
+        z=columns["z"],
+        heading=columns["heading"],
+        extras=extras,
+        skipped=report,
     )
 
 

@@ -39,7 +39,7 @@ class SkipReport:
         return sum(self.counts.values())
 
     def summary(self) -> str:
-        """Human-readable one-liner, e.g. ``skipped 3 rows: 2 repeated timestamp (first at line 7), ...``."""
+        """One line, e.g. ``skipped 3 rows: 2 repeated timestamp (first at line 7), ...``."""
         if not self.counts:
             return "skipped 0 rows"
         parts = [
@@ -99,7 +99,9 @@ def read_table(
         reader = csv.reader(handle)
         header = next(reader, None)
         if header is None:
-            raise InputError(f"{path}: empty file, expected a header with columns {', '.join(required)}")
+            raise InputError(
+                f"{path}: empty file, expected a header with columns {', '.join(required)}"
+            )
         header = [name.strip() for name in header]
         missing = [name for name in required if name not in header]
         if missing:
@@ -109,7 +111,9 @@ def read_table(
             )
         duplicates = sorted({name for name in header if header.count(name) > 1})
         if duplicates:
-            raise InputError(f"{path}: repeated column name(s) {', '.join(duplicates)} in the header")
+            raise InputError(
+                f"{path}: repeated column name(s) {', '.join(duplicates)} in the header"
+            )
         index = {name: header.index(name) for name in header}
         extras = [name for name in header if name not in required]
         rows: dict[str, list[float]] = {name: [] for name in header}
@@ -138,7 +142,10 @@ def read_table(
                 if t == last_time:
                     problem = ("repeated timestamp", f"timestamp {t} repeats the previous row's")
                 elif t < last_time:
-                    problem = ("unsorted timestamp", f"timestamp {t} is before the previous row's {last_time}")
+                    problem = (
+                        "unsorted timestamp",
+                        f"timestamp {t} is before the previous row's {last_time}",
+                    )
             if problem is not None:
                 if not skip_bad:
                     raise InputError(f"{path}: line {line_number}: {problem[1]}")
@@ -162,16 +169,20 @@ def read_table(
     return columns, report
 
 
-def write_table(path: str | Path, columns: Mapping[str, ArrayLike1D], *, fmt: str = "%.10g") -> Path:
+def write_table(
+    path: str | Path, columns: Mapping[str, ArrayLike1D], *, fmt: str = "%.10g"
+) -> Path:
     """Write equally long columns as a CSV with a header; creates the parent folder."""
     path = Path(path)
     names = list(columns)
     data = [np.asarray(columns[name], dtype=float).reshape(-1) for name in names]
     lengths = {len(column) for column in data}
     if len(lengths) > 1:
-        raise ValueError(f"columns of {path} have different lengths: {dict(zip(names, map(len, data)))}")
+        raise ValueError(
+            f"columns of {path} have different lengths: "
+            f"{dict(zip(names, map(len, data), strict=True))}"
+        )
     path.parent.mkdir(parents=True, exist_ok=True)
     matrix = np.column_stack(data) if data and len(data[0]) else np.empty((0, len(names)))
     np.savetxt(path, matrix, delimiter=",", header=",".join(names), comments="", fmt=fmt)
     return path
-

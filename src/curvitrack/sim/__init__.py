@@ -1,4 +1,4 @@
-"""The simulated world: vessel dynamics and waves, paths and guidance, sensors, quadrotor, closed loop.
+"""The simulated world: vessel and waves, paths and guidance, sensors, quadrotor, closed loop.
 
 Nothing in :mod:`curvitrack.prediction` or :mod:`curvitrack.control` imports this package.
 """

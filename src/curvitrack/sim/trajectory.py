@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from curvitrack.io.poselog import PoseLog
 
-#: Columns that ``truth.csv`` carries beyond the pose columns (issue: "pose log plus vx,vy,vz,heading_rate").
+#: Columns that ``truth.csv`` carries beyond the pose columns.
 TRUTH_EXTRA_COLUMNS = ("vx", "vy", "vz", "heading_rate", "roll", "pitch", "surge", "sway")
 
 
@@ -54,7 +54,11 @@ class VesselTrajectory:
     def to_pose_log(self) -> PoseLog:
         """The truth as a pose log with the extra columns of ``truth.csv``."""
         return PoseLog(
-            t=self.t, x=self.x, y=self.y, z=self.z, heading=self.heading,
+            t=self.t,
+            x=self.x,
+            y=self.y,
+            z=self.z,
+            heading=self.heading,
             extras={name: getattr(self, name) for name in TRUTH_EXTRA_COLUMNS},
         )
 
