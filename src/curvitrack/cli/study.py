@@ -1,0 +1,17 @@
+"""``curvitrack study NAME``: the paper's studies, one subcommand each (imported on first use)."""
+
+from __future__ import annotations
+
+import click
+
+from curvitrack.cli import LazyGroup
+
+#: study name -> "module:attribute" of its click command.
+STUDIES: dict[str, str] = {
+    "prediction": "curvitrack.cli.study_prediction:prediction",
+}
+
+
+@click.group(cls=LazyGroup, lazy_commands=STUDIES)
+def study() -> None:
+    """Reproduce one of the paper's studies in the simulator."""

@@ -1,0 +1,50 @@
+"""``curvitrack study prediction``: the paper's Table I and Fig. 3 in our simulator."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+
+@click.command()
+@click.option(
+    "--out",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Folder for table.md, table.csv, predictions.png, results.json.",
+)
+@click.option(
+    "--duration", type=float, default=120.0, show_default=True, help="Simulated time [s]."
+)
+@click.option("--speed", type=float, default=1.3, show_default=True, help="Vessel speed [m/s].")
+@click.option("--vessel", default="wamv", show_default=True, help="Vessel preset.")
+@click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
+@click.option("--seed", type=int, default=7, show_default=True, help="Evaluation seed.")
+@click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
+def prediction(
+    out: Path, duration: float, speed: float, vessel: str, sea_state: str, seed: int, as_json: bool
+) -> None:
+    """WAM-V on the figure-8: CurviTrack (AprilTag only) vs 12D LKF and 3D UKF (four sensors)."""
+    from curvitrack.configbase import build_config
+    from curvitrack.studies.prediction_cases import CaseSettings
+    from curvitrack.studies.prediction_study import (
+        run_prediction_study,
+        table_markdown,
+        write_outputs,
+    )
+
+    settings = build_config(
+        CaseSettings,
+        {"duration": duration, "speed": speed, "vessel": vessel, "sea_state": sea_state},
+        source="study options",
+    )
+    result = run_prediction_study(settings, seed=seed)
+    written = write_outputs(out, result, settings)
+    if as_json:
+        click.echo(json.dumps(result.as_json(), indent=2))
+        return
+    click.echo(table_markdown(result))
+    for name, path in written.items():
+        click.echo(f"{name:>12}: {path}")

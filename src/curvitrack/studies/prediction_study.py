@@ -1,0 +1,164 @@
+"""The paper's prediction comparison (Table I, Fig. 3) in our simulator.
+
+WAM-V on the figure-8 in waves; CurviTrack with AprilTag only, the 12D LKF and 3D UKF with
+AprilTag, UVDAR, GNSS and IMU. Each method predicts at 1 s and 2 s from every issue time after
+the warm-up; the xy errors give the table, the predicted points the figure.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from curvitrack.prediction.registry import METHODS
+from curvitrack.studies.prediction_cases import Case, CaseSettings, run_case, simulate_case
+from curvitrack.studies.prediction_metrics import ErrorStats, PredictionRun, error_stats, xy_errors
+
+EVALUATION_SCENARIO = "figure8"
+EVALUATION_SEED = 7
+#: Paper, Table I (VRX + MRS simulation): method -> horizon -> (mean, max, std) [m].
+PAPER_TABLE = {
+    "lkf12": {1.0: (1.71, 4.01, 1.31), 2.0: (2.56, 5.92, 1.97)},
+    "ukf3d": {1.0: (0.79, 2.03, 0.51), 2.0: (1.28, 3.35, 0.89)},
+    "curvitrack": {1.0: (0.48, 0.95, 0.18), 2.0: (0.90, 1.66, 0.34)},
+}
+
+
+@dataclass
+class StudyResult:
+    """Statistics per horizon and method, the runs behind them and the case."""
+
+    stats: dict[float, dict[str, ErrorStats]]
+    runs: dict[str, PredictionRun]
+    case: Case
+    rejections: dict[str, dict[str, int]]
+
+    def as_json(self) -> dict:
+        return {
+            "horizons": {
+                f"{h:g}": {
+                    m: {k: getattr(s, k) for k in ("mean", "max", "std")} for m, s in row.items()
+                }
+                for h, row in self.stats.items()
+            }
+        }
+
+
+def run_prediction_study(
+    settings: CaseSettings | None = None,
+    horizons: tuple[float, ...] = (1.0, 2.0),
+    seed: int = EVALUATION_SEED,
+    methods: tuple[str, ...] = tuple(METHODS),
+) -> StudyResult:
+    """Simulate the figure-8 case and score every method on it."""
+    settings = settings or CaseSettings()
+    case = simulate_case(EVALUATION_SCENARIO, seed, settings)
+    stats: dict[float, dict[str, ErrorStats]] = {float(h): {} for h in horizons}
+    runs, rejections = {}, {}
+    for method in methods:
+        run, predictor = run_case(method, case, horizons, settings)
+        runs[method] = run
+        rejections[method] = dict(predictor.rejections)
+        for h, errors in zip(horizons, xy_errors(run, case.truth, settings.warmup_s), strict=True):
+            stats[float(h)][method] = error_stats(errors)
+    return StudyResult(stats, runs, case, rejections)
+
+
+def table_markdown(result: StudyResult) -> str:
+    """Table I layout, the paper's numbers alongside, CurviTrack's ratios to each baseline."""
+    lines = [
+        "| horizon | method | mean [m] | max [m] | std [m] | n | paper mean / max / std [m] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for h, row in result.stats.items():
+        for method, s in row.items():
+            paper = PAPER_TABLE.get(method, {}).get(h)
+            ref = " / ".join(f"{v:.2f}" for v in paper) if paper else "-"
+            lines.append(
+                f"| {h:g} s | {method} | {s.mean:.3f} | {s.max:.3f} | {s.std:.3f} | {s.count} "
+                f"| {ref} |"
+            )
+    lines.append("")
+    for h, row in result.stats.items():
+        if "curvitrack" not in row:
+            continue
+        ct = row["curvitrack"]
+        for base in (m for m in row if m != "curvitrack"):
+            b = row[base]
+            lines.append(
+                f"- {h:g} s: curvitrack / {base}: mean x{ct.mean / b.mean:.2f}, "
+                f"std x{ct.std / b.std:.2f}"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def write_table_csv(path: Path, result: StudyResult) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["horizon", "method", "mean", "max", "std", "count"])
+        for h, row in result.stats.items():
+            for method, s in row.items():
+                writer.writerow(
+                    [f"{h:g}", method, f"{s.mean:.6f}", f"{s.max:.6f}", f"{s.std:.6f}", s.count]
+                )
+    return path
+
+
+def write_figure(path: Path, result: StudyResult, settings: CaseSettings) -> Path:
+    """Like the paper's Fig. 3: truth and each method's predicted points, a panel per horizon."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    horizons = list(result.stats)
+    fig, axes = plt.subplots(1, len(horizons), figsize=(6 * len(horizons), 5.5), squeeze=False)
+    truth = result.case.truth
+    for ax, h in zip(axes[0], horizons, strict=True):
+        ax.plot(truth.x, truth.y, color="black", lw=1.2, label="ground truth")
+        for method, run in result.runs.items():
+            j = int(np.flatnonzero(np.isclose(run.horizons, h))[0])
+            keep = (run.t >= truth.t[0] + settings.warmup_s) & (run.t + h <= truth.t[-1])
+            s = result.stats[h][method]
+            ax.scatter(
+                run.pose[keep, j, 0],
+                run.pose[keep, j, 1],
+                s=4,
+                alpha=0.6,
+                label=f"{method} (mean {s.mean:.2f} m)",
+            )
+        ax.set_title(f"predictions {h:g} s into the future")
+        ax.set_xlabel("x east [m]")
+        ax.set_ylabel("y north [m]")
+        ax.set_aspect("equal")
+        ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write_outputs(out_dir: Path, result: StudyResult, settings: CaseSettings) -> dict[str, Path]:
+    """table.md, table.csv, predictions.png and results.json in ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    header = (
+        f"# Prediction study: {settings.vessel} on the {EVALUATION_SCENARIO} at "
+        f"{settings.speed:g} m/s, sea state {settings.sea_state}, {settings.duration:g} s, "
+        f"warm-up {settings.warmup_s:g} s, scored every {settings.every_s:g} s\n\n"
+        f"CurviTrack: {', '.join(settings.curvitrack_sensors)}; baselines: "
+        f"{', '.join(settings.baseline_sensors)}. Rejected measurements: {result.rejections}\n\n"
+    )
+    (out_dir / "table.md").write_text(header + table_markdown(result))
+    (out_dir / "results.json").write_text(json.dumps(result.as_json(), indent=2) + "\n")
+    return {
+        "table.md": out_dir / "table.md",
+        "table.csv": write_table_csv(out_dir / "table.csv", result),
+        "figure": write_figure(out_dir / "predictions.png", result, settings),
+        "results.json": out_dir / "results.json",
+    }
