@@ -78,19 +78,31 @@ class DeckState:
 
     def as_arrays(self, n: int) -> DeckState:
         """The state with every field an (n,) float array; non-finite values are an InputError."""
-        values = {}
-        for f in fields(self):
-            array = np.broadcast_to(np.asarray(getattr(self, f.name), dtype=float), (n,)).copy()
-            if not np.all(np.isfinite(array)):
-                raise InputError(
-                    f"deck state {f.name} is not finite at index "
-                    f"{int(np.flatnonzero(~np.isfinite(array))[0])}"
-                )
-            values[f.name] = array
-        return DeckState(**values)
+        return DeckState(*self.block(n))
+
+    def block(self, n: int) -> NDArray[np.float64]:
+        """The fields as rows of one (12, n) float array, in declaration order, checked finite.
+
+        The closed loop calls this with one row per camera frame, so it fills and checks one
+        block at once instead of one array per field.
+        """
+        block = np.empty((len(_DECK_FIELDS), n))
+        for row, name in zip(block, _DECK_FIELDS, strict=True):
+            row[...] = getattr(self, name)
+        finite = np.isfinite(block)
+        if not finite.all():
+            field_index, index = np.argwhere(~finite)[0]
+            raise InputError(
+                f"deck state {_DECK_FIELDS[field_index]} is not finite at index {int(index)}"
+            )
+        return block
 
     def position(self) -> NDArray[np.float64]:
         return np.stack(np.broadcast_arrays(self.x, self.y, self.z), axis=-1)
+
+
+#: DeckState's field names in declaration order.
+_DECK_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(DeckState))
 
 
 @dataclass(frozen=True)
@@ -143,48 +155,72 @@ class PoseSensor:
         Returns the detected rows only, as a pose log with extras ``t_received`` and ``range``.
         """
         times = _times(self.name, t)
-        n = len(times)
-        deck = deck.as_arrays(n)
-        seen, distance = self.camera.marker_visible(camera, deck.position(), deck.heading)
-        if seen.shape != (n,):
-            raise InputError(f"camera poses give {seen.shape[0]} rows, expected {n}")
-        c = self.config
-        rng = self.rng
-        detected = seen & (rng.random(n) < c.detection_probability)
-        position_noise = (
-            rng.standard_normal((n, 3))
-            * _range_sigma(c.position_sigma_a, c.position_sigma_b, distance)[:, None]
-        )
-        heading_noise = rng.standard_normal(n) * _range_sigma(
-            c.heading_sigma_a, c.heading_sigma_b, distance
-        )
-        outlier = rng.random(n) < c.heading_outlier_probability
-        magnitude = rng.uniform(c.heading_outlier_min, c.heading_outlier_max, n)
-        sign = np.where(rng.random(n) < 0.5, -1.0, 1.0)
-        heading_noise = np.where(outlier, sign * magnitude, heading_noise)
-        keep = np.flatnonzero(detected)
+        keep, x, y, z, heading, distance = self._sample(times, deck, camera)
         return PoseLog(
             t=times[keep],
-            x=deck.x[keep] + position_noise[keep, 0],
-            y=deck.y[keep] + position_noise[keep, 1],
-            z=deck.z[keep] + position_noise[keep, 2],
-            heading=deck.heading[keep] + heading_noise[keep],
-            extras={"t_received": times[keep] + c.latency, "range": distance[keep]},
+            x=x[keep],
+            y=y[keep],
+            z=z[keep],
+            heading=heading[keep],
+            extras={"t_received": times[keep] + self.config.latency, "range": distance[keep]},
         )
 
     def measure(self, t: float, deck: DeckState, camera: CameraPose) -> PoseMeasurement | None:
-        """One measurement at time ``t`` [s]; None when the marker is not seen."""
-        log = self.measure_many([t], deck, camera)
-        if len(log) == 0:
+        """One measurement at time ``t`` [s]; None when the marker is not seen.
+
+        The same model as :meth:`measure_many` on one row, without building a pose log.
+        """
+        times = _times(self.name, t)
+        keep, x, y, z, heading, distance = self._sample(times, deck, camera)
+        if keep.size == 0:
             return None
+        t0 = float(times[0])
         return PoseMeasurement(
-            t=float(log.t[0]),
-            t_received=float(log.extras["t_received"][0]),
-            x=float(log.x[0]),
-            y=float(log.y[0]),
-            z=float(log.z[0]),
-            heading=float(log.heading[0]),
-            range=float(log.extras["range"][0]),
+            t=t0,
+            t_received=t0 + self.config.latency,
+            x=float(x[0]),
+            y=float(y[0]),
+            z=float(z[0]),
+            heading=float(wrap_to_pi(heading[0])),
+            range=float(distance[0]),
+        )
+
+    def _sample(self, times: NDArray[np.float64], deck: DeckState, camera: CameraPose):
+        """The noise and visibility model (module docstring) at ``times`` (N,).
+
+        Returns ``(keep, x, y, z, heading, range)``: the indices of detected rows and the noisy
+        pose and camera-to-marker distance of every row (heading not wrapped).
+
+        Two Generator calls per batch: an (N, 4) block of uniforms (detection, outlier, outlier
+        size, outlier sign) and an (N, 4) block of standard normals (x, y, z, heading).
+        """
+        n = len(times)
+        block = deck.block(n)
+        position, heading = block[:3].T, block[3]
+        seen, distance = self.camera.marker_visible(camera, position, heading)
+        if seen.shape != (n,):
+            raise InputError(f"camera poses give {seen.shape[0]} rows, expected {n}")
+        c = self.config
+        uniform = self.rng.random((n, 4))
+        normal = self.rng.standard_normal((n, 4))
+        detected = seen & (uniform[:, 0] < c.detection_probability)
+        position_sigma = _range_sigma(c.position_sigma_a, c.position_sigma_b, distance)
+        heading_noise = normal[:, 3] * _range_sigma(c.heading_sigma_a, c.heading_sigma_b, distance)
+        magnitude = c.heading_outlier_min + (
+            c.heading_outlier_max - c.heading_outlier_min
+        ) * uniform[:, 2]
+        outlier_error = np.where(uniform[:, 3] < 0.5, -magnitude, magnitude)
+        heading_noise = np.where(
+            uniform[:, 1] < c.heading_outlier_probability, outlier_error, heading_noise
+        )
+        noisy = position + normal[:, :3] * position_sigma[:, None]
+        return (
+            np.flatnonzero(detected),
+            noisy[:, 0],
+            noisy[:, 1],
+            noisy[:, 2],
+            heading + heading_noise,
+            distance,
         )
 
 
