@@ -1,0 +1,165 @@
+"""Deck heave predictor after Gupta et al. 2022 (RA-L 8(2)), as CurviTrack uses it for z.
+
+A sliding window of deck z [m] (``window_s``) is resampled onto a uniform grid and
+Fourier-analysed (Hann window); the strongest spectral peaks between ``min_frequency_hz`` and
+``max_frequency_hz`` whose amplitude reaches ``amplitude_threshold_m`` are the wave modes (at
+most ``max_modes``, frequencies refined by parabolic interpolation of the log spectrum). The deck
+motion is then the linear model
+
+    z(t) = c + sum_i a_i cos(w_i (t - t0)) + b_i sin(w_i (t - t0))
+
+whose coefficients (offset, amplitude and phase of each mode) are fitted by least squares over
+the window and refined by a linear KF at every new sample (random-walk coefficients, the project's
+one gated Kalman update). The modes are re-identified every ``refit_interval_s``. Prediction: z
+and its rate dz/dt [m/s] at future times with the standard deviation of z.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from curvitrack.errors import InputError
+from curvitrack.prediction.base import NON_FINITE, NOT_INCREASING, OUTLIER, UpdateResult
+from curvitrack.prediction.config import HeaveConfig
+from curvitrack.prediction.kalman import gate_threshold, gated_update
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class HeavePrediction:
+    """Predicted deck heave: times [s], z [m], vertical velocity [m/s], std of z [m] (all (N,))."""
+
+    t: Array
+    z: Array
+    vz: Array
+    z_std: Array
+
+
+class HeavePredictor:
+    """FFT mode identification plus KF refinement of deck z (see module docstring)."""
+
+    def __init__(self, config: HeaveConfig | None = None, gate_probability: float = 0.9999) -> None:
+        self.config = config or HeaveConfig()
+        self._threshold = gate_threshold(gate_probability, 1)
+        self.rejections: Counter[str] = Counter()
+        self._window: deque[tuple[float, float]] = deque()
+        self.frequencies = np.empty(0)  # identified mode frequencies [rad/s]
+        self._theta: Array | None = None
+        self._P: Array | None = None
+        self._t0 = 0.0
+        self._last_fit = -math.inf
+        self.t: float | None = None
+
+    def update(self, t: float, z: float) -> UpdateResult:
+        """Take one deck height sample z [m] at time t [s] (strictly increasing)."""
+        if not (math.isfinite(t) and math.isfinite(z)):
+            return self._reject(NON_FINITE)
+        if self.t is not None and t <= self.t:
+            return self._reject(NOT_INCREASING)
+        c = self.config
+        if self.t is not None and t - self.t > c.reinit_gap_s:
+            self._window.clear()
+            self._theta = self._P = None
+            self.frequencies = np.empty(0)
+            self._last_fit = -math.inf
+        if self._theta is not None:
+            self._theta_time_update(t - self.t)
+            h = self._regressors(np.array([t]))[0]
+            C = self._P @ h
+            S = np.array([[h @ C + c.measurement_std**2]])
+            result = gated_update(
+                self._theta,
+                self._P,
+                np.array([z - h @ self._theta]),
+                S,
+                C[:, None],
+                self._threshold,
+            )
+            if isinstance(result, float):
+                return self._reject(OUTLIER)
+            self._theta, self._P, _ = result
+        self.t = t
+        self._window.append((t, z))
+        while self._window[0][0] < t - c.window_s:
+            self._window.popleft()
+        span = t - self._window[0][0]
+        if t - self._last_fit >= c.refit_interval_s and span >= 1.0 / c.min_frequency_hz:
+            self._identify()
+            self._last_fit = t
+        return UpdateResult(True)
+
+    def _reject(self, reason: str) -> UpdateResult:
+        self.rejections[reason] += 1
+        return UpdateResult(False, reason)
+
+    def _identify(self) -> None:
+        """FFT of the resampled window -> mode frequencies; least-squares coefficients."""
+        c = self.config
+        times, values = np.array(self._window).T
+        grid = np.arange(times[0], times[-1], 1.0 / c.resample_rate_hz)
+        samples = np.interp(grid, times, values)
+        samples = samples - samples.mean()
+        taper = np.hanning(len(samples))
+        spectrum = np.abs(np.fft.rfft(samples * taper))
+        amplitude = 2.0 * spectrum / taper.sum()
+        freqs = np.fft.rfftfreq(len(samples), 1.0 / c.resample_rate_hz)
+        peaks = [
+            k for k in range(1, len(spectrum) - 1)
+            if spectrum[k] >= spectrum[k - 1] and spectrum[k] > spectrum[k + 1]
+            and c.min_frequency_hz <= freqs[k] <= c.max_frequency_hz
+            and amplitude[k] >= c.amplitude_threshold_m
+        ]  # fmt: skip
+        peaks = sorted(peaks, key=lambda k: -spectrum[k])[: c.max_modes]
+        step = freqs[1] - freqs[0] if len(freqs) > 1 else 0.0
+        refined = []
+        for k in peaks:
+            a, b, d = np.log(spectrum[k - 1 : k + 2] + 1e-300)
+            offset = 0.5 * (a - d) / (a - 2 * b + d) if a - 2 * b + d != 0 else 0.0
+            refined.append(2 * math.pi * (freqs[k] + offset * step))
+        self.frequencies = np.array(sorted(refined))
+        self._t0 = times[-1]
+        H = self._regressors(times)
+        theta, *_ = np.linalg.lstsq(H, values, rcond=None)
+        self._theta = theta
+        self._P = c.measurement_std**2 * np.linalg.pinv(H.T @ H)
+
+    def _regressors(self, t: Array) -> Array:
+        """Rows [1, cos(w_i tau), sin(w_i tau), ...] for tau = t - t0, shape (N, 1 + 2 m)."""
+        phase = np.outer(np.asarray(t) - self._t0, self.frequencies)
+        H = np.empty((len(phase), 1 + 2 * len(self.frequencies)))
+        H[:, 0] = 1.0
+        H[:, 1::2] = np.cos(phase)
+        H[:, 2::2] = np.sin(phase)
+        return H
+
+    def _theta_time_update(self, dt: float) -> None:
+        noise = self.config.amplitude_noise**2 * dt
+        self._P = self._P + noise * np.eye(len(self._P))
+
+    def predict(self, horizons: ArrayLike) -> HeavePrediction:
+        """Deck z, dz/dt and std of z ``horizons`` (>= 0) seconds after the latest sample."""
+        if self.t is None:
+            raise InputError("the heave predictor has no samples yet")
+        h = np.atleast_1d(np.asarray(horizons, dtype=float))
+        if not np.all(np.isfinite(h)) or np.any(h < 0):
+            raise InputError(f"horizons must be finite and >= 0 s, got {h.tolist()}")
+        t = self.t + h
+        if self._theta is None:  # not enough data for the modes yet: hold the mean
+            _, values = np.array(self._window).T
+            std = float(values.std()) if len(values) > 1 else self.config.measurement_std
+            n = len(h)
+            return HeavePrediction(t, np.full(n, values.mean()), np.zeros(n), np.full(n, std))
+        H = self._regressors(t)
+        dH = np.zeros_like(H)
+        dH[:, 1::2] = -H[:, 2::2] * self.frequencies
+        dH[:, 2::2] = H[:, 1::2] * self.frequencies
+        variance = np.einsum("ij,jk,ik->i", H, self._P, H)
+        return HeavePrediction(
+            t, H @ self._theta, dH @ self._theta, np.sqrt(np.maximum(variance, 0))
+        )
