@@ -31,7 +31,9 @@ def test_recovers_a_two_sine_deck_motion():
             errors.append(np.abs(p.z - truth))
             rate_errors.append(np.abs(p.vz - truth_rate))
             stds.append(p.z_std)
-    np.testing.assert_allclose(np.sort(predictor.frequencies) / (2 * np.pi), [0.20, 0.33], atol=0.01)
+    np.testing.assert_allclose(
+        np.sort(predictor.frequencies) / (2 * np.pi), [0.20, 0.33], atol=0.01
+    )
     errors, rate_errors = np.array(errors), np.array(rate_errors)
     # The motion spans +-0.4 m; a hold-the-last-value predictor would be off by ~0.3 m at 2 s.
     assert errors.mean(axis=0).max() < 0.03
