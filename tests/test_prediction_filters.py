@@ -16,6 +16,7 @@ from curvitrack.prediction.measurements import (
     ImuMeasurement,
     PoseMeasurement,
     PositionMeasurement,
+    arrival_time,
 )
 from curvitrack.prediction.ukf3d import Ukf3d
 
@@ -176,27 +177,23 @@ def test_predictions_for_the_past_or_negative_horizons_are_errors():
 
 
 def test_a_late_measurement_is_sorted_in_by_replay():
-    """Feeding a delayed GNSS fix in arrival order gives the same state as feeding it in time order."""
+    """A delayed GNSS fix fed in arrival order gives the state of feeding it in time order."""
     rng = np.random.default_rng(5)
     poses = []
     for t in np.arange(0.0, 4.0, 1.0 / RATE_HZ):
         x, y, h = circle(t)
         poses.append(PoseMeasurement(float(t), x + rng.normal(0, 0.01), y, 0.0, h))
-    late_t = float(poses[100].t + 0.01)
+    late_t = poses[100].t + 0.01
     fix = PositionMeasurement(late_t, *circle(late_t)[:2], 0.0, t_received=late_t + 0.15)
-    in_time = Lkf12()
-    for m in poses:
-        if m.t > late_t and fix not in getattr(in_time, "_fed", []):
-            in_time.update(fix)
-            in_time._fed = [fix]
-        in_time.update(m)
-    arrival = Lkf12()
-    for m in poses:
-        if m.t > fix.t_received and not hasattr(arrival, "_fed"):
-            assert arrival.update(fix).accepted
-            arrival._fed = True
-        arrival.update(m)
-    np.testing.assert_allclose(arrival.state, in_time.state, atol=1e-9)
+    by_stamp = sorted([*poses, fix], key=lambda m: m.t)
+    by_arrival = sorted([*poses, fix], key=arrival_time)
+    assert by_stamp != by_arrival
+    states = []
+    for order in (by_stamp, by_arrival):
+        predictor = Lkf12()
+        assert all(predictor.update(m).accepted for m in order)
+        states.append(predictor.state)
+    np.testing.assert_allclose(states[1], states[0], atol=1e-9)
 
 
 def test_baselines_fuse_all_four_sensors():
