@@ -117,7 +117,7 @@ def write_figure(path: Path, result: StudyResult, settings: CaseSettings) -> Pat
     import matplotlib.pyplot as plt
 
     horizons = list(result.stats)
-    fig, axes = plt.subplots(1, len(horizons), figsize=(6 * len(horizons), 5.5), squeeze=False)
+    fig, axes = plt.subplots(1, len(horizons), figsize=(7 * len(horizons), 4.2), squeeze=False)
     truth = result.case.truth
     for ax, h in zip(axes[0], horizons, strict=True):
         ax.plot(truth.x, truth.y, color="black", lw=1.2, label="ground truth")

@@ -1,0 +1,61 @@
+"""``curvitrack study realdata``: every method on imported real pose logs, plus the sideslip."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import click
+
+
+@click.command()
+@click.argument(
+    "logs", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path)
+)
+@click.option("--horizons", default="1,2", show_default=True, help="Comma-separated horizons [s].")
+@click.option("--warmup", type=float, default=10.0, show_default=True, help="Not scored [s].")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def realdata(logs: tuple[Path, ...], horizons: str, warmup: float, as_json: bool) -> None:
+    """Score curvitrack, lkf12, ukf3d on pose LOGS (from import-nmea / import-log).
+
+    Also prints each log's sideslip (course over ground minus heading while faster than
+    0.5 m/s) and CurviTrack with the steady sideslip removed from the heading (curvitrack-crab).
+    """
+    from curvitrack.configbase import require_finite
+    from curvitrack.studies.prediction_metrics import parse_horizons
+    from curvitrack.studies.realdata_study import run_realdata_study
+
+    h = parse_horizons(horizons)
+    warmup = require_finite("--warmup", warmup, non_negative=True)
+    results = run_realdata_study(list(logs), h, warmup)
+    if as_json:
+        click.echo(
+            json.dumps(
+                {
+                    name: {
+                        "sideslip": asdict(r["sideslip"]),
+                        "stats": {
+                            m: {f"{k:g}": s.as_dict() for k, s in per.items()}
+                            for m, per in r["stats"].items()
+                        },
+                    }
+                    for name, r in results.items()
+                },
+                indent=2,
+            )
+        )
+        return
+    header = " | ".join(f"{m} {x:g} s" for m in next(iter(results.values()))["stats"] for x in h)
+    click.echo(f"| log | sideslip median / spread / p90 [deg] | {header} |")
+    click.echo("|---|---|" + "---|" * (header.count("|") + 1))
+    for name, r in results.items():
+        s = r["sideslip"]
+        cells = " | ".join(f"{st.mean:.2f}" for per in r["stats"].values() for st in per.values())
+        click.echo(
+            f"| {name} | {s.median_deg:+.1f} / {s.spread_deg:.1f} / {s.p90_abs_deg:.1f} | {cells} |"
+        )
+    click.echo(
+        "cells: mean xy error [m]; each method on the pose log alone; warm-up "
+        f"{warmup:g} s; curvitrack-crab: heading corrected by the median sideslip"
+    )

@@ -1,0 +1,107 @@
+"""Predictors on recorded vessel logs, and how far real hulls break the drag model's assumption.
+
+Every method runs on the pose log alone (no other sensor was recorded), scored against the log's
+own later poses. CurviTrack assumes the velocity follows the hull: the velocity component across
+the hull decays (Ky/m). Currents, wind, leeway in turns and a heading sensor that is not aligned
+with the hull (antenna baseline) all show up as a *sideslip* beta = course over ground - heading.
+:func:`sideslip` measures it; :func:`run_realdata_study` also scores CurviTrack with the log's
+steady sideslip removed from the heading (``curvitrack-crab``: the calibration a user would do),
+which shows how much of CurviTrack's error the steady part causes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from curvitrack.errors import InputError
+from curvitrack.geometry import angle_difference
+from curvitrack.io.poselog import PoseLog, read_pose_log
+from curvitrack.prediction.registry import METHODS, make_predictor, method_config
+from curvitrack.prediction.streams import pose_measurements
+from curvitrack.studies.prediction_metrics import ErrorStats, evaluate
+
+
+@dataclass(frozen=True)
+class Sideslip:
+    """Sideslip beta = course over ground - heading [deg] while faster than ``min_speed``."""
+
+    median_deg: float  # the steady part (offset, current, leeway)
+    spread_deg: float  # median |beta - median|: the part that changes
+    p90_abs_deg: float
+    samples: int
+
+
+def course_over_ground(log: PoseLog, span_s: float = 1.0) -> tuple[NDArray, NDArray]:
+    """Course [rad] and speed [m/s] from positions ``span_s`` apart (central differences)."""
+    if len(log) < 3:
+        raise InputError("a log needs at least three poses for its course over ground")
+    k = max(1, round(0.5 * span_s / float(np.median(np.diff(log.t)))))
+    n = len(log)
+    lo, hi = np.clip(np.arange(n) - k, 0, n - 1), np.clip(np.arange(n) + k, 0, n - 1)
+    dt = log.t[hi] - log.t[lo]
+    vx, vy = (log.x[hi] - log.x[lo]) / dt, (log.y[hi] - log.y[lo]) / dt
+    return np.arctan2(vy, vx), np.hypot(vx, vy)
+
+
+def sideslip(log: PoseLog, min_speed: float = 0.5) -> Sideslip:
+    """Statistics of the sideslip angle where the speed over ground exceeds ``min_speed`` [m/s]."""
+    course, speed = course_over_ground(log)
+    beta = np.degrees(np.asarray(angle_difference(course, log.heading)))[speed > min_speed]
+    if len(beta) == 0:
+        return Sideslip(math.nan, math.nan, math.nan, 0)
+    centre = float(
+        np.degrees(math.atan2(np.sin(np.radians(beta)).mean(), np.cos(np.radians(beta)).mean()))
+    )
+    deviation = np.abs(np.asarray(angle_difference(np.radians(beta), math.radians(centre))))
+    return Sideslip(
+        centre,
+        float(np.degrees(np.median(deviation))),
+        float(np.percentile(np.abs(beta), 90)),
+        len(beta),
+    )
+
+
+def with_heading_offset(log: PoseLog, offset_deg: float) -> PoseLog:
+    """The log with ``offset_deg`` added to every heading (a constant crab or antenna offset)."""
+    return PoseLog(
+        t=log.t, x=log.x, y=log.y, z=log.z, heading=log.heading + math.radians(offset_deg)
+    )
+
+
+def score_log(
+    log: PoseLog, methods, horizons, warmup_s: float
+) -> dict[str, dict[float, ErrorStats]]:
+    """Each method on the pose log alone; plus ``curvitrack-crab`` (steady sideslip removed)."""
+    results = {}
+    for method in methods:
+        predictor = make_predictor(method, method_config(method, ("apriltag",)))
+        results[method] = evaluate(
+            predictor, pose_measurements(log), log, horizons, warmup_s=warmup_s
+        )
+    slip = sideslip(log)
+    if "curvitrack" in methods and slip.samples:
+        corrected = with_heading_offset(log, slip.median_deg)
+        predictor = make_predictor("curvitrack", method_config("curvitrack", ("apriltag",)))
+        results["curvitrack-crab"] = evaluate(
+            predictor, pose_measurements(corrected), log, horizons, warmup_s=warmup_s
+        )
+    return results
+
+
+def run_realdata_study(
+    logs: list[Path], horizons, warmup_s: float, methods=tuple(METHODS)
+) -> dict[str, dict]:
+    """log name -> {"sideslip": Sideslip, "stats": method -> horizon -> ErrorStats}."""
+    out = {}
+    for path in logs:
+        log = read_pose_log(path)
+        out[path.stem] = {
+            "sideslip": sideslip(log),
+            "stats": score_log(log, methods, horizons, warmup_s),
+        }
+    return out
