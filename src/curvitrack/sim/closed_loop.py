@@ -25,47 +25,47 @@ seeded by ``seed``, so a run is reproducible.
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from curvitrack.configbase import Config
 from curvitrack.control.mission import DeckForecast, LandingAttempt, LandingMission, MissionEvent
-from curvitrack.control.mission_config import MissionConfig, VehicleLimits
+from curvitrack.control.mission_config import MissionConfig, VehicleLimits, check_feasible
 from curvitrack.control.mpc import LandingMPC
 from curvitrack.control.mpc_config import MPCConfig
 from curvitrack.errors import InputError
 from curvitrack.geometry import rotation_zyx, world_to_body_xy
 from curvitrack.prediction.base import Predictor
-from curvitrack.prediction.measurements import PoseMeasurement
+from curvitrack.prediction.measurements import (
+    SENSOR_NAMES,
+    ImuMeasurement,
+    Measurement,
+    PoseMeasurement,
+    PositionMeasurement,
+)
+from curvitrack.prediction.registry import METHODS, method_config
+from curvitrack.prediction.registry import make_predictor as registry_predictor
 from curvitrack.sim.camera import CameraPose
 from curvitrack.sim.paths import SCENARIOS, Path, scenario_path, waypoints_path
 from curvitrack.sim.quadrotor_config import RangefinderConfig, UAVSimConfig
 from curvitrack.sim.rangefinder import Rangefinder
-from curvitrack.sim.sensor_config import AprilTagConfig
-from curvitrack.sim.sensors import AprilTagSensor, sensor_rng
+from curvitrack.sim.sensor_config import AprilTagConfig, GnssConfig, ImuConfig, UvdarConfig
+from curvitrack.sim.sensors import AprilTagSensor, GnssSensor, ImuSensor, UvdarSensor, sensor_rng
 from curvitrack.sim.sensors import DeckState as SensorDeckState
 from curvitrack.sim.uav_simulator import UAVSimulator
 from curvitrack.sim.vessel_presets import vessel_preset
 from curvitrack.sim.waves import WaveField
 from curvitrack.sim.waves import sea_state as sea_state_config
-from curvitrack.sim.world import VesselSimConfig, VesselSimulator
+from curvitrack.sim.world import VesselSimConfig, VesselSimulator, check_speed
 
 #: the extra scenario of the closed loop: a straight line along +x (waypoints_path, no turns).
 STRAIGHT = "straight"
-
-
-def _predictor_factories() -> dict[str, type[Predictor]]:
-    """Predictor name -> class (imported on use: a missing predictor fails only when asked for)."""
-    from curvitrack.prediction.curvitrack_lkf import CurviTrack
-    from curvitrack.prediction.lkf12 import Lkf12
-
-    return {CurviTrack.method: CurviTrack, Lkf12.method: Lkf12}
 
 
 class ChaseConfig(Config):
@@ -101,9 +101,17 @@ class ChaseConfig(Config):
         "(2 a_max), the distance the deck gains while the UAV accelerates at the MPC's horizontal "
         "acceleration bound to the vessel's speed",
     )
+    sensors: tuple[str, ...] = Field(
+        ("apriltag",),
+        description="sensors simulated and fed to the predictor: 'apriltag' (always: the "
+        "mission's marker) and any of 'uvdar', 'gnss', 'imu' (the paper's baselines fuse all four)",
+    )
     vessel_sim: VesselSimConfig = VesselSimConfig()
     uav: UAVSimConfig = UAVSimConfig()
     apriltag: AprilTagConfig = AprilTagConfig()
+    uvdar: UvdarConfig = UvdarConfig()
+    gnss: GnssConfig = GnssConfig()
+    imu: ImuConfig = ImuConfig()
     rangefinder: RangefinderConfig = RangefinderConfig()
     mission: MissionConfig = MissionConfig()
     mpc: MPCConfig = Field(
@@ -112,6 +120,16 @@ class ChaseConfig(Config):
         "default 0.05 s the simulated inner loop lags a 3 m/s deck by > 10 m (measured here, "
         "docs/mission.md), with 0.2 s it closes the gap within ~3 s",
     )
+
+    @field_validator("sensors")
+    @classmethod
+    def _sensors(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        unknown = [name for name in value if name not in SENSOR_NAMES]
+        if unknown:
+            raise ValueError(f"unknown {unknown}; valid: {', '.join(SENSOR_NAMES)}")
+        if "apriltag" not in value:
+            raise ValueError("must include 'apriltag' (the mission's marker)")
+        return tuple(dict.fromkeys(value))
 
     @model_validator(mode="after")
     def _clock(self) -> ChaseConfig:
@@ -191,12 +209,53 @@ class ChaseResult:
         return self.contact is not None and self.contact.kind == "crash"
 
 
-def make_predictor(name: str) -> Predictor:
-    """A fresh predictor by name; :class:`InputError` listing the valid names otherwise."""
-    factories = _predictor_factories()
-    if name not in factories:
-        raise InputError(f"unknown predictor {name!r}; valid predictors: {', '.join(factories)}")
-    return factories[name]()
+def make_predictor(name: str, sensors: tuple[str, ...] = ("apriltag",)) -> Predictor:
+    """A fresh predictor by name (:data:`curvitrack.prediction.registry.METHODS`, default
+    config) fusing ``sensors``; :class:`InputError` listing the valid names otherwise, or when
+    the method cannot fuse a sensor (CurviTrack takes pose sensors only)."""
+    if name not in METHODS:
+        raise InputError(f"unknown predictor {name!r}; valid predictors: {', '.join(METHODS)}")
+    return registry_predictor(name, method_config(name, sensors=sensors))
+
+
+class _Schedule:
+    """A sensor's sample times on the clock: the first clock time at or after each k / rate."""
+
+    def __init__(self, rate: float) -> None:
+        self.period = 1.0 / rate
+        self.next = 0.0
+
+    def due(self, t: float) -> bool:
+        if t < self.next - 1e-9:
+            return False
+        self.next += self.period * max(1, math.floor((t - self.next) / self.period + 1e-9) + 1)
+        return True
+
+
+def check_chase(config: ChaseConfig) -> None:
+    """Raise :class:`InputError` for a chase the vehicles cannot fly, before anything runs.
+
+    Checks: the vessel preset can hold ``speed`` on paths; the UAV's horizontal speed bound
+    (the MPC constraint set) exceeds the vessel's speed, else it cannot keep up; the mission is
+    feasible for the UAV and its camera (:func:`check_feasible`: speeds, the marker in the camera's
+    range from the follow and search heights, the gate offset in the footprint); the mission's
+    deck size is the vessel's deck.
+    """
+    params = vessel_preset(config.vessel)
+    check_speed(params, config.speed, config.vessel_sim)
+    bound = config.mpc.constraints.horizontal.speed
+    if config.speed >= bound:
+        raise InputError(
+            f"speed: the vessel's {config.speed:g} m/s is not below the UAV's horizontal speed "
+            f"bound {bound:g} m/s (mpc.constraints); the UAV could not catch up"
+        )
+    check_feasible(config.mission, vehicle_limits(config))
+    m = config.mission
+    if not (params.deck_length == params.deck_width == m.deck_size):
+        raise InputError(
+            f"mission.deck_size {m.deck_size} m must match the deck of vessel {params.name!r} "
+            f"({params.deck_length} m x {params.deck_width} m)"
+        )
 
 
 def vehicle_limits(config: ChaseConfig) -> VehicleLimits:
@@ -248,8 +307,12 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
             integer; a mission the vehicle cannot fly (before the run starts).
     """
     wall_start = time.perf_counter()
-    predictor = make_predictor(predictor_name)
+    check_chase(config)
+    predictor = make_predictor(predictor_name, config.sensors)
     sensor = AprilTagSensor(config.apriltag, sensor_rng(seed, "apriltag"))
+    uvdar = UvdarSensor(config.uvdar, sensor_rng(seed, "uvdar"))
+    gnss = GnssSensor(config.gnss, sensor_rng(seed, "gnss"))
+    imu = ImuSensor(config.imu, sensor_rng(seed, "imu"))
     waves = WaveField(sea_state_config(config.sea_state), int(seed))
     vessel = VesselSimulator(
         vessel_preset(config.vessel), _path(config), config.speed, waves, config.vessel_sim
@@ -274,22 +337,20 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
     uav = UAVSimulator(config.uav, config.mpc.constraints, start, vessel.heading)
     rangefinder = Rangefinder(config.rangefinder, sensor_rng(seed, "rangefinder"))
     params = vessel.vessel
-    if not (params.deck_length == params.deck_width == m.deck_size):
-        raise InputError(
-            f"mission.deck_size {m.deck_size} m must match the deck of vessel {params.name!r} "
-            f"({params.deck_length} m x {params.deck_width} m)"
-        )
 
     dt = config.vessel_sim.dt
     steps = round(config.duration / dt)
     control_every = config.control_every
-    frame_period = 1.0 / config.apriltag.rate
+    frame_clock = _Schedule(config.apriltag.rate)
+    extra = {
+        name: _Schedule(getattr(config, name).rate) for name in config.sensors if name != "apriltag"
+    }
     tau = config.mpc.dt_p * np.arange(1, config.mpc.prediction_horizon + 1)
     half_deck = m.deck_size / 2.0
     deck_size = (params.deck_length, params.deck_width)
 
-    in_flight: deque[PoseMeasurement] = deque()
-    next_frame = 0.0
+    in_flight: list[tuple[float, int, Measurement]] = []  # heap by arrival time
+    sent = 0
     seen_at: float | None = None
     frames = detections = 0
     failures: list[str] = []
@@ -297,42 +358,34 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
     contact: Contact | None = None
 
     max_elevation = float(np.sum(np.abs(waves.amplitude)))
-    deck = vessel.deck()
+    deck = previous_deck = vessel.deck()
     for k in range(steps + 1):
         t = k * dt
         vs = vessel.state
-        frame = t >= next_frame - 1e-9
+        frame = frame_clock.due(t)
         control = k % control_every == 0
-        if frame or control:
+        if frame or control or extra:
             quad = uav.state
         if frame:
             frames += 1
-            next_frame += frame_period * max(
-                1, math.floor((t - next_frame) / frame_period + 1e-9) + 1
-            )
-            measured = sensor.measure(
-                t,
-                SensorDeckState(vs.x, vs.y, deck.z, vessel.heading, deck.roll, deck.pitch),
-                CameraPose(position=quad.position, rotation=quad.rotation),
-            )
+            measured = _pose(sensor, t, vs, vessel.heading, deck, quad)
             if measured is not None:
                 detections += 1
-                in_flight.append(
-                    PoseMeasurement(
-                        measured.t,
-                        measured.x,
-                        measured.y,
-                        measured.z,
-                        measured.heading,
-                        sensor="apriltag",
-                        t_received=measured.t_received,
-                    )
-                )
-        while in_flight and in_flight[0].t_received <= t + 1e-9:
-            measurement = in_flight.popleft()
+                heapq.heappush(in_flight, (measured.t_received, sent, measured))
+                sent += 1
+        for name, schedule in extra.items():
+            if schedule.due(t):
+                for measured in _extra_measurements(
+                    name, uvdar, gnss, imu, t, vs, vessel.heading, deck, previous_deck, dt, quad
+                ):
+                    heapq.heappush(in_flight, (measured.t_received, sent, measured))
+                    sent += 1
+        while in_flight and in_flight[0][0] <= t + 1e-9:
+            measurement = heapq.heappop(in_flight)[2]
             try:
                 predictor.update(measurement)
-                seen_at = measurement.t
+                if measurement.sensor == "apriltag":
+                    seen_at = measurement.t
             except Exception as error:
                 failures.append(f"{t:.2f} predictor update: {error}")
                 mission.report_failure(t, "predictor", str(error))
@@ -366,7 +419,7 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
             break
         vessel.step(dt)
         uav.advance(t + dt)
-        deck = vessel.deck()
+        previous_deck, deck = deck, vessel.deck()
         contact = _contact(t + dt, uav, vessel, deck, waves, max_elevation, half_deck, m)
         if contact is not None:
             break
@@ -395,6 +448,52 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
         real_time_factor=simulated / wall if wall > 0 else math.inf,
         failures=failures,
     )
+
+
+def _pose(sensor, t, vs, heading, deck, quad) -> PoseMeasurement | None:
+    """A pose sensor's measurement of the deck from the UAV's camera, as the predictor takes it."""
+    measured = sensor.measure(
+        t,
+        SensorDeckState(vs.x, vs.y, deck.z, heading, deck.roll, deck.pitch),
+        CameraPose(position=quad.position, rotation=quad.rotation),
+    )
+    if measured is None:
+        return None
+    return PoseMeasurement(
+        measured.t,
+        measured.x,
+        measured.y,
+        measured.z,
+        measured.heading,
+        sensor=sensor.name,
+        t_received=measured.t_received,
+    )
+
+
+def _extra_measurements(name, uvdar, gnss, imu, t, vs, heading, deck, previous_deck, dt, quad):
+    """The baselines' extra sensors at time ``t``: UVDAR pose (from the UAV's camera), GNSS
+    position and IMU attitude and rates of the vessel (communicated, with latency). The deck's
+    roll and pitch rates are differences over the last clock step ``dt``."""
+    if name == "uvdar":
+        measured = _pose(uvdar, t, vs, heading, deck, quad)
+        return [] if measured is None else [measured]
+    if name == "gnss":
+        fix = gnss.measure(t, SensorDeckState(vs.x, vs.y, deck.z, heading))
+        return [PositionMeasurement(t, fix["x"], fix["y"], fix["z"], "gnss", fix["t_received"])]
+    state = SensorDeckState(
+        vs.x,
+        vs.y,
+        deck.z,
+        heading,
+        deck.roll,
+        deck.pitch,
+        roll_rate=(deck.roll - previous_deck.roll) / dt,
+        pitch_rate=(deck.pitch - previous_deck.pitch) / dt,
+        heading_rate=vs.yaw_rate,
+    )
+    sample = imu.measure(t, state)
+    values = [sample[n] for n in ("roll", "pitch", "heading", "roll_rate", "pitch_rate")]
+    return [ImuMeasurement(t, *values, sample["heading_rate"], "imu", sample["t_received"])]
 
 
 def _gear_height(rangefinder, quad, vs, deck, waves, t, deck_size, gear_height) -> float | None:

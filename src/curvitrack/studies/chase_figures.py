@@ -1,0 +1,79 @@
+"""Figures of the chase study: the turn-distance histogram (paper Fig. 5) and an example run
+(paper Fig. 4). Headless PNGs through :mod:`curvitrack.plotting`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from curvitrack.plotting import new_figure, save_figure
+
+#: histogram bins of the horizontal UAV-deck distance [m] (0.1 m wide, up to 3 m; larger values
+#: are counted in the last bin so the shares add up to 1).
+BIN_EDGES = np.arange(0.0, 3.0001, 0.1)
+
+
+def write_histogram(path: str | Path, result) -> Path:
+    """Share of turn ticks per 0.1 m distance bin, one bar series per method, with the 0.5 m and
+    1.0 m marks and each method's median (paper Fig. 5)."""
+    fig, (ax,) = new_figure(width=7.0, height=4.2)
+    methods = list(result.summaries)
+    width = 0.1 / max(1, len(methods))
+    for k, method in enumerate(methods):
+        distances = np.concatenate([r.turn_distances for r in result.records[method]])
+        if distances.size == 0:
+            continue
+        clipped = np.minimum(distances, BIN_EDGES[-1] - 1e-9)
+        counts, _ = np.histogram(clipped, BIN_EDGES)
+        share = counts / distances.size
+        s = result.summaries[method]
+        bars = ax.bar(
+            BIN_EDGES[:-1] + k * width,
+            share,
+            width=width,
+            align="edge",
+            label=f"{method}: median {s.median_turn_distance:.2f} m, "
+            f"{100 * s.within_1_0:.0f} % within 1.0 m",
+        )
+        ax.axvline(s.median_turn_distance, color=bars.patches[0].get_facecolor(), ls="--", lw=1)
+    for mark in (0.5, 1.0):
+        ax.axvline(mark, color="0.4", lw=0.8, ls=":")
+    c = result.config
+    ax.set_xlabel("horizontal UAV-deck distance while following in turns [m]")
+    ax.set_ylabel("share of control ticks")
+    ax.set_title(
+        f"triangle, {c.vessel} at {c.speed:g} m/s, |yaw rate| > {c.turn_rate_threshold:g} rad/s"
+    )
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def write_example_figure(path: str | Path, result) -> Path:
+    """xy paths of the deck and the UAV in one example attempt per method, with the landing
+    request, aborts and the touchdown or crash marked (paper Fig. 4)."""
+    methods = [m for m in result.summaries if m in result.examples]
+    fig, axes = new_figure(max(1, len(methods)), width=5.5, height=5.2)
+    for ax, method in zip(axes, methods, strict=False):
+        run = result.examples[method]
+        ax.plot(run.deck[:, 0], run.deck[:, 1], "-", color="0.3", lw=1.5, label="USV deck")
+        ax.plot(run.uav[:, 0], run.uav[:, 1], "-", lw=1.0, label="UAV")
+        for event in run.events:
+            if event.kind in ("landing_started", "abort", "lost"):
+                k = min(int(np.searchsorted(run.t, event.t)), len(run.t) - 1)
+                style = {"landing_started": "gv", "abort": "rx", "lost": "m."}[event.kind]
+                ax.plot(run.uav[k, 0], run.uav[k, 1], style, ms=7, label=event.kind)
+        if run.contact is not None:
+            marker = "g*" if run.contact.success else "r*"
+            ax.plot(run.uav[-1, 0], run.uav[-1, 1], marker, ms=14, label=run.contact.kind)
+        handles, labels = ax.get_legend_handles_labels()
+        unique = dict(zip(labels, handles, strict=True))
+        ax.legend(unique.values(), unique.keys(), fontsize=7, loc="best")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+        ax.set_xlabel("x east [m]")
+        ax.set_ylabel("y north [m]")
+        record = next(r for r in result.records[method] if r.seed == run.seed)
+        ax.set_title(f"{method}, attempt {record.index} (seed {record.seed}): {record.outcome}")
+    return save_figure(fig, path)

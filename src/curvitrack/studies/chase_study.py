@@ -1,0 +1,420 @@
+"""The paper's chasing-and-landing study (section "Chasing and Landing Results", Figs. 4 and 5).
+
+The vessel runs the triangle with 120 deg turns; the UAV follows it with one predictor's forecasts
+through the landing MPC and, at a random time, starts a landing. Every **attempt** is one seeded
+closed-loop run (:func:`curvitrack.sim.closed_loop.run_chase`, seed = base seed + attempt index):
+
+1. the UAV starts hovering ahead of the deck, acquires the marker and follows;
+2. a landing is requested at a time drawn uniformly from ``landing_window`` (seeded by the
+   attempt's seed, the same for every method); the mission starts it once the UAV has followed for
+   its ``min_follow_time``: that start is the attempt;
+3. the run goes on until contact (touchdown or crash) or ``landing_budget`` seconds after the
+   request; after an abort the UAV climbs, re-acquires and retries within the run.
+
+The attempt's **outcome** (:func:`classify`) is decided by its first landing:
+``crashed`` (any contact with the water, or a touchdown outside the success radius, at any time in
+the run), else ``aborted`` (the first landing was aborted: marker unseen > 0.5 s, or a final-
+descent check), else ``success`` (the first landing touched down within 1.0 m of the centre, gear
+within 0.15 m of the deck), else ``unfinished`` (no landing started, or it had not ended, within
+the budget). ``landed_in_run`` says whether the run touched down at all, retries included.
+
+Tracking (Fig. 5): the horizontal UAV-deck distance at every control tick in which the mission was
+in FOLLOW mode and the vessel turned faster than ``turn_rate_threshold`` (0.1 rad/s, paper),
+pooled over all attempts of a method.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import Field, field_validator, model_validator
+
+from curvitrack.configbase import Config, build_config
+from curvitrack.errors import InputError
+from curvitrack.prediction.measurements import SENSOR_NAMES
+from curvitrack.sim.closed_loop import ChaseConfig, ChaseResult, check_chase, run_chase
+from curvitrack.sim.sensors import sensor_rng
+from curvitrack.studies.statistics import share_within, wilson_interval
+
+#: the paper's numbers (VRX + MRS simulation, "Chasing and Landing Results").
+PAPER = {
+    "curvitrack": {"median_turn_distance_m": 0.67, "within_1_0": 0.80, "success": 25},
+    "lkf12": {"median_turn_distance_m": 0.97, "success": 18},
+    "attempts": 50,
+}
+OUTCOMES = ("success", "aborted", "crashed", "unfinished")
+METHODS = ("curvitrack", "lkf12")
+
+
+class ChaseStudyConfig(Config):
+    """What the chase study simulates; every number with its unit and source."""
+
+    attempts: int = Field(50, ge=1, description="landing attempts per method (paper: 50)")
+    seed: int = Field(0, ge=0, description="base seed; attempt i runs with seed + i")
+    methods: tuple[str, ...] = Field(METHODS, description="predictors compared (paper: 2)")
+    vessel: str = Field(
+        "fast",
+        description="vessel preset: a WAM-V hull with thrusters able to hold the chase speed "
+        "(VRX's WAM-V holds 1.37 m/s; the paper is about high-speed chases; docs/studies.md)",
+    )
+    speed: float = Field(
+        3.0,
+        gt=0.0,
+        description="vessel speed [m/s]: the paper's fastest water run (sub-5 m USV, 3 m/s)",
+    )
+    sea_state: str = Field("vrx-task", description="wave preset (VRX task worlds)")
+    landing_window: tuple[float, float] = Field(
+        (10.0, 52.0),
+        description="the landing request time is drawn uniformly from [start, end] [s]; the "
+        "default spans one lap of the triangle at 3 m/s (125.7 m, 42 s) after a 10 s "
+        "settling time, so requests fall on straights and turns alike",
+    )
+    landing_budget: float = Field(
+        30.0,
+        gt=0.0,
+        description="the run ends this long after the request unless a contact ends it [s] "
+        "(room for one abort, climb, re-acquisition and retry)",
+    )
+    baseline_sensors: Literal["apriltag", "four"] = Field(
+        "apriltag",
+        description="what the baselines fuse: the same AprilTag poses as CurviTrack (default, "
+        "the same measurements for every method), or AprilTag, UVDAR, GNSS and IMU (the paper's "
+        "baseline setup); CurviTrack always gets AprilTag alone",
+    )
+    turn_rate_threshold: float = Field(
+        0.1, gt=0.0, description="a tick is 'in a turn' above this |yaw rate| [rad/s] (paper)"
+    )
+    chase: ChaseConfig = Field(
+        default_factory=ChaseConfig,
+        description="the closed loop (its scenario, vessel, speed, sea state, duration and "
+        "landing time are set by the study)",
+    )
+
+    @field_validator("methods")
+    @classmethod
+    def _known(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        from curvitrack.prediction.registry import METHODS as REGISTERED
+
+        unknown = [m for m in value if m not in REGISTERED]
+        if unknown or not value:
+            raise ValueError(f"unknown {unknown or 'empty'}; valid: {', '.join(REGISTERED)}")
+        return tuple(dict.fromkeys(value))
+
+    @model_validator(mode="after")
+    def _window(self) -> ChaseStudyConfig:
+        start, end = self.landing_window
+        if not (math.isfinite(start) and math.isfinite(end) and 0.0 <= start <= end):
+            raise ValueError(f"landing_window: need 0 <= start <= end, got {self.landing_window}")
+        return self
+
+    def sensors(self, method: str) -> tuple[str, ...]:
+        """The sensors ``method`` fuses in this study."""
+        if method == "curvitrack" or self.baseline_sensors == "apriltag":
+            return ("apriltag",)
+        return SENSOR_NAMES
+
+    def chase_config(self, landing_time: float, method: str = "curvitrack") -> ChaseConfig:
+        """The closed-loop config of one attempt of ``method`` with its landing request [s]."""
+        values = self.chase.model_dump()
+        values.update(
+            sensors=self.sensors(method),
+            scenario="triangle",
+            vessel=self.vessel,
+            speed=self.speed,
+            sea_state=self.sea_state,
+            landing_time=landing_time,
+            duration=landing_time + self.landing_budget,
+        )
+        return build_config(ChaseConfig, values, source="chase study")
+
+    def landing_time(self, index: int) -> float:
+        """The landing request time [s] of attempt ``index`` (seeded, equal for all methods)."""
+        start, end = self.landing_window
+        return float(sensor_rng(self.seed + index, "landing_request").uniform(start, end))
+
+
+@dataclass(frozen=True)
+class AttemptRecord:
+    """What the study keeps of one attempt (one closed-loop run).
+
+    Attributes:
+        method, index, seed: the predictor, the attempt's index and its run seed.
+        landing_time: the landing request [s]; started: when the first landing began [s] or None.
+        outcome: one of :data:`OUTCOMES` (module docstring).
+        time_to_land: first landing's start to touchdown [s] for a success, else None.
+        landed_in_run: the run touched down successfully, retries included.
+        retries: landings after the first one; contact_offset: touchdown offset [m] or None.
+        turn_distances: horizontal UAV-deck distances [m] of the FOLLOW ticks in turns.
+        follow_ticks: FOLLOW ticks of the run; failures: predictor/MPC failures logged.
+        simulated, wall: simulated and wall-clock time of the run [s].
+    """
+
+    method: str
+    index: int
+    seed: int
+    landing_time: float
+    started: float | None
+    outcome: str
+    time_to_land: float | None
+    landed_in_run: bool
+    retries: int
+    contact_offset: float | None
+    turn_distances: NDArray[np.float64]
+    follow_ticks: int
+    failures: int
+    simulated: float
+    wall: float
+
+
+def classify(result: ChaseResult) -> str:
+    """The attempt's outcome from one run (module docstring)."""
+    contact = result.contact
+    if contact is not None and not contact.success:
+        return "crashed"
+    if not result.attempts:
+        return "unfinished"
+    first = result.attempts[0]
+    if first.outcome == "abort":
+        return "aborted"
+    if contact is not None and contact.success and len(result.attempts) == 1:
+        return "success"
+    return "unfinished"
+
+
+def turn_distances(result: ChaseResult, threshold: float) -> NDArray[np.float64]:
+    """Horizontal UAV-deck distances [m] at FOLLOW ticks with |vessel yaw rate| > threshold."""
+    follow = np.fromiter((m == "follow" for m in result.mode), bool, len(result.mode))
+    turning = np.abs(result.vessel_heading_rate) > threshold
+    return result.distance[follow & turning]
+
+
+def record(result: ChaseResult, index: int, landing_time: float, threshold: float) -> AttemptRecord:
+    """Reduce one run to its :class:`AttemptRecord`."""
+    outcome = classify(result)
+    started = result.attempts[0].start if result.attempts else None
+    contact = result.contact
+    time_to_land = contact.t - started if outcome == "success" else None
+    return AttemptRecord(
+        method=result.predictor,
+        index=index,
+        seed=result.seed,
+        landing_time=landing_time,
+        started=started,
+        outcome=outcome,
+        time_to_land=time_to_land,
+        landed_in_run=result.success,
+        retries=max(0, len(result.attempts) - 1),
+        contact_offset=None if contact is None else contact.offset,
+        turn_distances=turn_distances(result, threshold),
+        follow_ticks=sum(m == "follow" for m in result.mode),
+        failures=len(result.failures),
+        simulated=float(result.t[-1]) if len(result.t) else 0.0,
+        wall=result.wall_time,
+    )
+
+
+def run_attempt(
+    config: ChaseStudyConfig, method: str, index: int, keep_run: bool = False
+) -> tuple[AttemptRecord, ChaseResult | None]:
+    """Run attempt ``index`` with predictor ``method``; the full run too when ``keep_run``."""
+    landing_time = config.landing_time(index)
+    result = run_chase(config.chase_config(landing_time, method), method, config.seed + index)
+    summary = record(result, index, landing_time, config.turn_rate_threshold)
+    return summary, (result if keep_run else None)
+
+
+@dataclass(frozen=True)
+class MethodSummary:
+    """The table row of one method (definitions: module docstring, docs/studies.md)."""
+
+    method: str
+    attempts: int
+    counts: dict[str, int]
+    success_interval: tuple[float, float]
+    median_turn_distance: float
+    within_0_5: float
+    within_1_0: float
+    turn_samples: int
+    mean_time_to_land: float
+    landed_in_run: int
+    failures: int
+
+    def as_json(self) -> dict:
+        return {
+            "median_turn_distance_m": self.median_turn_distance,
+            "within_0_5": self.within_0_5,
+            "within_1_0": self.within_1_0,
+            "turn_samples": self.turn_samples,
+            "landings": {"attempts": self.attempts, **self.counts},
+            "success_wilson_95": list(self.success_interval),
+            "mean_time_to_land_s": self.mean_time_to_land,
+            "landed_in_run": self.landed_in_run,
+            "failures": self.failures,
+        }
+
+
+def summarise(method: str, records: Sequence[AttemptRecord]) -> MethodSummary:
+    """Pool one method's attempts into its table row (NaN where there is no sample)."""
+    if not records:
+        raise InputError(f"no attempts of method {method!r} to summarise")
+    counts = {name: sum(r.outcome == name for r in records) for name in OUTCOMES}
+    distances = np.concatenate([r.turn_distances for r in records])
+    times = [r.time_to_land for r in records if r.time_to_land is not None]
+    return MethodSummary(
+        method=method,
+        attempts=len(records),
+        counts=counts,
+        success_interval=wilson_interval(counts["success"], len(records)),
+        median_turn_distance=float(np.median(distances)) if distances.size else math.nan,
+        within_0_5=share_within(distances, 0.5),
+        within_1_0=share_within(distances, 1.0),
+        turn_samples=int(distances.size),
+        mean_time_to_land=float(np.mean(times)) if times else math.nan,
+        landed_in_run=sum(r.landed_in_run for r in records),
+        failures=sum(r.failures for r in records),
+    )
+
+
+@dataclass
+class ChaseStudyResult:
+    """All attempts, the rows of the table and one full example run per method."""
+
+    config: ChaseStudyConfig
+    records: dict[str, list[AttemptRecord]]
+    summaries: dict[str, MethodSummary]
+    examples: dict[str, ChaseResult]
+    wall: float
+
+    def as_json(self) -> dict:
+        return {method: s.as_json() for method, s in self.summaries.items()}
+
+
+def _job(args: tuple[ChaseStudyConfig, str, int, bool]):
+    return run_attempt(*args)
+
+
+def run_chase_study(
+    config: ChaseStudyConfig,
+    *,
+    workers: int = 2,
+    progress: bool = True,
+    example_index: int = 0,
+    on_record: Callable[[AttemptRecord], None] | None = None,
+) -> ChaseStudyResult:
+    """Run every attempt of every method in ``workers`` processes (tqdm bar if ``progress``).
+
+    The configs are checked (:func:`check_chase`) before any process starts; attempt
+    ``example_index`` of each method is kept whole for the example figure.
+    """
+    import time
+
+    from tqdm import tqdm
+
+    if workers < 1:
+        raise InputError(f"workers must be >= 1, got {workers}")
+    if not 0 <= example_index < config.attempts:
+        raise InputError(f"example_index must be in [0, {config.attempts}), got {example_index}")
+    for method in config.methods:
+        check_chase(config.chase_config(config.landing_window[1], method))
+    start = time.perf_counter()
+    jobs = [
+        (config, method, index, index == example_index)
+        for index in range(config.attempts)
+        for method in config.methods
+    ]
+    records: dict[str, list[AttemptRecord]] = {m: [] for m in config.methods}
+    examples: dict[str, ChaseResult] = {}
+    bar = tqdm(total=len(jobs), desc="chase attempts", unit="run", disable=not progress)
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs), os.cpu_count() or 1)) as pool:
+        futures = [pool.submit(_job, job) for job in jobs]
+        for future in as_completed(futures):
+            summary, run = future.result()
+            records[summary.method].append(summary)
+            if run is not None:
+                examples[summary.method] = run
+            if on_record is not None:
+                on_record(summary)
+            bar.update(1)
+    bar.close()
+    for method in records:
+        records[method].sort(key=lambda r: r.index)
+    summaries = {m: summarise(m, records[m]) for m in config.methods}
+    return ChaseStudyResult(config, records, summaries, examples, time.perf_counter() - start)
+
+
+def _fmt(value: float, digits: int = 2) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
+
+
+def table_markdown(result: ChaseStudyResult) -> str:
+    """The study's table with the paper's numbers beside ours."""
+    lines = [
+        "| method | median turn distance [m] (paper) | within 0.5 m | within 1.0 m (paper) "
+        "| success / aborted / crashed / unfinished of N | success rate [95% Wilson] "
+        "(paper) | mean time to land [s] | landed in run (retries incl.) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for method, s in result.summaries.items():
+        paper = PAPER.get(method, {})
+        paper_d = paper.get("median_turn_distance_m")
+        paper_w = paper.get("within_1_0")
+        paper_s = paper.get("success")
+        paper_rate = f"{paper_s}/{PAPER['attempts']}" if paper_s else "-"
+        c = s.counts
+        low, high = s.success_interval
+        lines.append(
+            f"| {method} | {_fmt(s.median_turn_distance)} ({_fmt(paper_d)}) "
+            f"| {_fmt(100 * s.within_0_5, 0)} % "
+            f"| {_fmt(100 * s.within_1_0, 0)} % ({'~80 %' if paper_w else '-'}) "
+            f"| {c['success']} / {c['aborted']} / {c['crashed']} / {c['unfinished']} of "
+            f"{s.attempts} "
+            f"| {100 * c['success'] / s.attempts:.0f} % [{100 * low:.0f}, {100 * high:.0f}] "
+            f"({paper_rate}) "
+            f"| {_fmt(s.mean_time_to_land, 1)} | {s.landed_in_run} of {s.attempts} |"
+        )
+    return "\n".join(lines)
+
+
+def write_outputs(out_dir, result: ChaseStudyResult) -> dict[str, object]:
+    """Write ``table.md``, ``attempts.csv``, ``results.json`` and the two figures to ``out_dir``."""
+    import json
+    from pathlib import Path
+
+    from curvitrack.studies.chase_figures import write_example_figure, write_histogram
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: dict[str, object] = {}
+    written["table"] = out / "table.md"
+    written["table"].write_text(table_markdown(result) + "\n")
+    written["attempts"] = _write_attempts_csv(out / "attempts.csv", result)
+    written["results"] = out / "results.json"
+    payload = {"config": result.config.model_dump(mode="json"), **result.as_json()}
+    written["results"].write_text(json.dumps(payload, indent=2) + "\n")
+    written["histogram"] = write_histogram(out / "turn_distance_histogram.png", result)
+    written["example"] = write_example_figure(out / "example_run.png", result)
+    return written
+
+
+def _write_attempts_csv(path, result: ChaseStudyResult):
+    import csv
+
+    columns = (
+        "method", "index", "seed", "landing_time", "started", "outcome", "time_to_land",
+        "landed_in_run", "retries", "contact_offset", "turn_samples", "failures", "simulated",
+    )  # fmt: skip
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(columns)
+        for records in result.records.values():
+            for r in records:
+                values = {**r.__dict__, "turn_samples": len(r.turn_distances)}
+                writer.writerow(["" if values[c] is None else values[c] for c in columns])
+    return path
