@@ -9,6 +9,7 @@ from curvitrack.cli import LazyGroup
 #: study name -> "module:attribute" of its click command.
 STUDIES: dict[str, str] = {
     "prediction": "curvitrack.cli.study_prediction:prediction",
+    "chase": "curvitrack.cli.study_chase:chase",
     "realdata": "curvitrack.cli.study_realdata:realdata",
 }
 
