@@ -1,8 +1,9 @@
-"""``curvitrack bench chase``: real-time factor of the closed loop (vessel, camera, predictor,
-mission, MPC, quadrotor), one core.
+"""``curvitrack bench sim`` (alias ``bench chase``): real-time factor of the closed loop (vessel,
+camera, predictor, mission, MPC, quadrotor), one core.
 
 Target (closed-loop issue): real-time factor >= 20 including MPC and predictor. Prints the median
-of several seeded runs, and the median MPC solve time of one run.
+of several seeded runs (simulated seconds per wall second), and the median MPC solve time of one
+run. ``--json`` prints ``{"real_time_factor": r, ...}``.
 """
 
 from __future__ import annotations
@@ -16,13 +17,13 @@ from curvitrack.benchmarks.timing import time_call
 TARGET_RTF = 20.0
 
 
-@click.command("chase")
+@click.command("sim")
 @click.option("--duration", type=float, default=60.0, show_default=True, help="Simulated time [s].")
 @click.option("--repeats", type=int, default=3, show_default=True, help="Timed runs.")
 @click.option("--scenario", default="triangle", show_default=True)
 @click.option("--predictor", default="curvitrack", show_default=True)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def chase(duration: float, repeats: int, scenario: str, predictor: str, as_json: bool) -> None:
+def sim(duration: float, repeats: int, scenario: str, predictor: str, as_json: bool) -> None:
     """Time follow-only chases (no landing, so every run lasts the full duration)."""
     import numpy as np
 
@@ -30,6 +31,7 @@ def chase(duration: float, repeats: int, scenario: str, predictor: str, as_json:
     from curvitrack.sim.closed_loop import ChaseConfig, run_chase
 
     config = build_config(ChaseConfig, {"scenario": scenario, "duration": duration}, "options")
+    config_text = f"{config.vessel} at {config.speed:g} m/s"
     if repeats < 1:
         raise click.BadParameter("must be >= 1", param_hint="--repeats")
     results = []
@@ -48,7 +50,8 @@ def chase(duration: float, repeats: int, scenario: str, predictor: str, as_json:
         click.echo(json.dumps(result, indent=2))
         return
     click.echo(
-        f"chase {scenario} {predictor}: {duration:g} s simulated in {timing.median:.2f} s median "
+        f"closed loop, {scenario} ({config_text}), {predictor}: {duration:g} s simulated in "
+        f"{timing.median:.2f} s median "
         f"(real-time factor {result['real_time_factor']:.1f}, target >= {TARGET_RTF:g}); "
         f"MPC median {result['mpc_solve_median_ms']:.2f} ms; median follow distance "
         f"{result['median_follow_distance_m']:.2f} m"

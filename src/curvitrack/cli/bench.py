@@ -12,7 +12,8 @@ BENCHMARKS: dict[str, str] = {
     "sim-vessel": "curvitrack.benchmarks.sim_vessel:sim_vessel",
     "predictor": "curvitrack.benchmarks.predictor:predictor",
     "mpc": "curvitrack.benchmarks.mpc:mpc",
-    "chase": "curvitrack.benchmarks.chase:chase",
+    "chase": "curvitrack.benchmarks.chase:sim",
+    "sim": "curvitrack.benchmarks.chase:sim",
 }
 
 
