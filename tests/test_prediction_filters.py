@@ -102,6 +102,8 @@ def test_heading_wraps_without_a_jump_over_ten_circles(cls):
             worst_heading = max(worst_heading, abs(angle_difference(state[heading_row], h)))
             worst_rate = max(worst_rate, abs(state[rate_row] - RATE))
             assert -math.pi <= state[heading_row] < math.pi
+    P = predictor.covariance
+    np.testing.assert_allclose(P, P.T, rtol=0, atol=1e-12 * np.abs(P).max())
     assert worst_heading < 0.05
     assert worst_rate < 0.15  # a wrap jump would show as ~2 pi x 30 Hz = 190 rad/s
     assert predictor.rejections.total() == 0
@@ -139,6 +141,7 @@ def test_outliers_beyond_the_gate_are_rejected_and_counted():
         assert result == (False, OUTLIER) or (not result.accepted and result.reason == OUTLIER)
     np.testing.assert_array_equal(predictor.state, state)
     assert predictor.rejections[OUTLIER] == 2
+    x, y, h = circle(t + 0.02)
     assert predictor.update(PoseMeasurement(t + 0.02, x, y, 0.0, h)).accepted
 
 

@@ -123,14 +123,16 @@ class CurviTrackConfig(FilterConfig):
     """
 
     sensors: tuple[str, ...] = ("apriltag",)
-    lateral_drag_per_s: float = Field(2.0, ge=0, description="Ky/m, lateral drag [1/s]; tuned")
-    position_noise: float = Field(0.05, gt=0, description="x, y random walk [m/sqrt(s)]; tuned")
+    lateral_drag_per_s: float = Field(0.5, ge=0, description="Ky/m, lateral drag [1/s]; tuned")
+    position_noise: float = Field(0.025, gt=0, description="x, y random walk [m/sqrt(s)]; tuned")
     z_noise: float = Field(0.3, gt=0, description="z random walk [m/sqrt(s)]")
     heading_noise: float = Field(0.02, gt=0, description="heading random walk [rad/sqrt(s)]")
-    velocity_noise: float = Field(0.5, gt=0, description="vx, vy random walk [m/s/sqrt(s)]; tuned")
+    velocity_noise: float = Field(
+        0.125, gt=0, description="vx, vy random walk [m/s/sqrt(s)]; tuned"
+    )
     vertical_velocity_noise: float = Field(1.0, gt=0, description="vz random walk [m/s/sqrt(s)]")
     heading_rate_noise: float = Field(
-        0.2, gt=0, description="heading-rate random walk [rad/s/sqrt(s)]; tuned"
+        0.025, gt=0, description="heading-rate random walk [rad/s/sqrt(s)]; tuned"
     )
     velocity_heading_rate_correlation: float = Field(
         -0.3, description="correlation of vx, vy with heading-rate process noise (paper: -0.3)"
@@ -162,7 +164,9 @@ class Lkf12Config(FilterConfig):
     z_noise: float = Field(0.3, gt=0, description="z random walk [m/sqrt(s)]")
     attitude_noise: float = Field(0.05, gt=0, description="roll, pitch random walk [rad/sqrt(s)]")
     heading_noise: float = Field(0.02, gt=0, description="heading random walk [rad/sqrt(s)]")
-    velocity_noise: float = Field(0.5, gt=0, description="vx, vy random walk [m/s/sqrt(s)]; tuned")
+    velocity_noise: float = Field(
+        0.354, gt=0, description="vx, vy random walk [m/s/sqrt(s)]; tuned"
+    )
     vertical_velocity_noise: float = Field(1.0, gt=0, description="vz random walk [m/s/sqrt(s)]")
     attitude_rate_noise: float = Field(
         1.0, gt=0, description="roll, pitch rate random walk [rad/s/sqrt(s)]"

@@ -9,6 +9,9 @@ covariance for the UKF):
     K   = C S^-1
     x  <- x + K y,   P <- P - K C^T
 
+``P - C S^-1 C^T`` is symmetric up to rounding; it is not re-symmetrised (that costs a fifth of a
+CurviTrack update) and the tests check that it stays symmetric to rounding over long runs.
+
 Measurements of the linear filters select state components (``H`` is a row selection), so
 :func:`selected_update` forms ``S = P[rows, rows] + R`` and ``C = P[:, rows]`` without building H.
 """
@@ -56,8 +59,6 @@ def gated_update(
         return d2
     x_new = x + C.dot(solved[:, 0])
     P_new = P - C.dot(solved[:, 1:])
-    P_new += P_new.T
-    P_new *= 0.5
     return x_new, P_new, d2
 
 

@@ -69,8 +69,12 @@ class LinearPredictor(Predictor):
         """Continuous process-noise intensity (variance per second), shape (2n, 2n)."""
 
     def _transition(self, dt: float) -> tuple[Array, Array]:
-        """``A(dt)`` and ``Q(dt) = intensity dt``, cached for the last (usually the common) dt."""
-        if dt != self._cached_dt:
+        """``A(dt)`` and ``Q(dt) = intensity dt``, cached for the last (usually the common) dt.
+
+        Sensor stamps jitter in their last bits, so dt is matched to the microsecond: the cached
+        matrices then differ from the exact ones by at most 1e-6 s of motion.
+        """
+        if abs(dt - self._cached_dt) > 1e-6:
             self._cached_dt = dt
             self._A = np.eye(len(self._shift)) + dt * self._shift
             self._Q = self._noise_rate * dt
