@@ -26,6 +26,7 @@ COMMANDS: dict[str, str] = {
     "evaluate": "curvitrack.cli.evaluate:evaluate",
     "tune": "curvitrack.cli.tune:tune",
     "study": "curvitrack.cli.study:study",
+    "reproduce": "curvitrack.cli.reproduce:reproduce",
 }
 
 

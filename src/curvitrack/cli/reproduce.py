@@ -1,0 +1,74 @@
+"""``curvitrack reproduce``: the prediction and chase studies and one report, in one command."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+
+#: study sizes: (prediction study duration [s], chase attempts per method). The default fits the
+#: 15-minute budget on the project's 2-core machine, --quick the 3-minute one (docs/studies.md).
+SIZES = {"default": (120.0, 50), "quick": (60.0, 6)}
+
+
+@click.command()
+@click.option(
+    "--out",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Folder for report.md, prediction/ and chase/.",
+)
+@click.option("--quick", is_flag=True, help="A small run (about 3 minutes on 2 cores).")
+@click.option(
+    "--attempts", type=int, default=None, help="Chase attempts per method (overrides the size)."
+)
+@click.option("--workers", type=int, default=2, show_default=True, help="Parallel processes.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Chase study base seed.")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+def reproduce(
+    out: Path, quick: bool, attempts: int | None, workers: int, seed: int, no_progress: bool
+) -> None:
+    """Run the paper's prediction and chase studies and write OUT/report.md."""
+    from curvitrack.configbase import build_config
+    from curvitrack.errors import InputError
+    from curvitrack.studies import prediction_study
+    from curvitrack.studies.chase_study import ChaseStudyConfig, run_chase_study, write_outputs
+    from curvitrack.studies.prediction_cases import CaseSettings
+    from curvitrack.studies.report import write_report
+
+    duration, default_attempts = SIZES["quick" if quick else "default"]
+    attempts = default_attempts if attempts is None else attempts
+    if workers < 1:
+        raise InputError(f"--workers must be >= 1, got {workers}")
+    chase_config = build_config(
+        ChaseStudyConfig, {"attempts": attempts, "seed": seed}, source="reproduce options"
+    )
+    settings = build_config(CaseSettings, {"duration": duration}, source="reproduce options")
+
+    timings: dict[str, float] = {}
+    start = time.perf_counter()
+    click.echo(f"prediction study: {settings.vessel} on the figure-8, {duration:g} s ...")
+    prediction = prediction_study.run_prediction_study(settings)
+    prediction_files = prediction_study.write_outputs(out / "prediction", prediction, settings)
+    timings["prediction"] = time.perf_counter() - start
+
+    start = time.perf_counter()
+    click.echo(f"chase study: {attempts} attempts x {len(chase_config.methods)} methods ...")
+    chase = run_chase_study(chase_config, workers=workers, progress=not no_progress)
+    chase_files = write_outputs(out / "chase", chase)
+    timings["chase"] = time.perf_counter() - start
+
+    header = (prediction_files["table.md"]).read_text().split("|", 1)[0]
+    report = write_report(
+        out,
+        prediction_table=prediction_study.table_markdown(prediction),
+        prediction_header=header,
+        prediction_figure=prediction_files["figure"],
+        chase=chase,
+        chase_files=chase_files,
+        command=f"curvitrack reproduce --out {out}{' --quick' if quick else ''} "
+        f"--attempts {attempts} --workers {workers} --seed {seed}",
+        timings=timings,
+    )
+    click.echo(f"report: {report}")

@@ -1,0 +1,143 @@
+"""The reproduction report: one Markdown file with the prediction and chase studies' tables and
+figures, our numbers beside the paper's, and the issue's goals checked on the numbers."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from curvitrack.studies.chase_study import ChaseStudyResult
+from curvitrack.studies.chase_study import table_markdown as chase_table
+
+
+@dataclass(frozen=True)
+class Goal:
+    """One goal of the issue, the measured value and whether it is met."""
+
+    name: str
+    measured: str
+    met: bool
+
+
+def chase_goals(result: ChaseStudyResult) -> list[Goal]:
+    """The issue's goals for the chase study (the paper's direction and size, and beyond it).
+
+    Needs both ``curvitrack`` and ``lkf12`` in the study; an empty list otherwise.
+    """
+    s = result.summaries
+    if not {"curvitrack", "lkf12"} <= set(s):
+        return []
+    ct, lkf = s["curvitrack"], s["lkf12"]
+    ratio = ct.median_turn_distance / lkf.median_turn_distance
+    ct_rate = ct.counts["success"] / ct.attempts
+    lkf_rate = lkf.counts["success"] / lkf.attempts
+    crashes = sum(x.counts["crashed"] for x in s.values())
+    return [
+        Goal(
+            "CurviTrack median turn distance <= 0.7 x the 12D LKF's",
+            f"{ct.median_turn_distance:.2f} / {lkf.median_turn_distance:.2f} m = x{ratio:.2f}",
+            math.isfinite(ratio) and ratio <= 0.7,
+        ),
+        Goal(
+            "CurviTrack landing success >= 10 points above the 12D LKF's",
+            f"{100 * ct_rate:.0f} % vs {100 * lkf_rate:.0f} % "
+            f"({100 * (ct_rate - lkf_rate):+.0f} points)",
+            ct_rate - lkf_rate >= 0.10 - 1e-12,
+        ),
+        Goal("zero crashes", f"{crashes} crashes in all attempts", crashes == 0),
+        Goal(
+            "CurviTrack median turn distance <= 0.5 m",
+            f"{ct.median_turn_distance:.2f} m",
+            ct.median_turn_distance <= 0.5,
+        ),
+        Goal("CurviTrack >= 80 % successful landings", f"{100 * ct_rate:.0f} %", ct_rate >= 0.8),
+    ]
+
+
+def _link(path: Path, base: Path) -> str:
+    return Path(os.path.relpath(path, base)).as_posix()
+
+
+def write_report(
+    out_dir: Path,
+    *,
+    prediction_table: str,
+    prediction_header: str,
+    prediction_figure: Path,
+    chase: ChaseStudyResult,
+    chase_files: dict[str, Path],
+    command: str,
+    timings: dict[str, float],
+) -> Path:
+    """Write ``out_dir/report.md`` and return its path.
+
+    Args:
+        prediction_table: the prediction study's Markdown table (paper's Table I beside ours).
+        prediction_header: one paragraph on what the prediction study simulated.
+        prediction_figure, chase_files: the PNGs (and tables) to link, relative to ``out_dir``.
+        command: the command line that produced the report.
+        timings: wall time per part [s].
+    """
+    out_dir = Path(out_dir)
+    c = chase.config
+    goals = chase_goals(chase)
+    sensors = (
+        "the same AprilTag poses"
+        if c.baseline_sensors == "apriltag"
+        else "AprilTag, UVDAR, GNSS and IMU for the 12D LKF, AprilTag for CurviTrack"
+    )
+    lines = [
+        "# CurviTrack: reproduction report",
+        "",
+        f"Produced by `{command}`. Wall time: "
+        + ", ".join(f"{name} {seconds:.0f} s" for name, seconds in timings.items())
+        + ". Our simulator is not Gazebo + MRS: the method is the paper's, the numbers are ours.",
+        "",
+        "## Trajectory prediction (paper Table I, Fig. 3)",
+        "",
+        prediction_header.strip(),
+        "",
+        prediction_table.strip(),
+        "",
+        f"![predictions]({_link(prediction_figure, out_dir)})",
+        "",
+        "## Chasing and landing (paper Figs. 4, 5 and the landing counts)",
+        "",
+        f"Triangle with 120 deg turns (radius {c.chase.vessel_sim.geometry.triangle_radius:g} m), "
+        f"vessel preset `{c.vessel}` at {c.speed:g} m/s, sea state `{c.sea_state}`; "
+        f"{c.attempts} attempts per method (seeds {c.seed}..{c.seed + c.attempts - 1}), each a "
+        f"closed-loop run with the landing requested at a random time in "
+        f"[{c.landing_window[0]:g}, {c.landing_window[1]:g}] s; both predictors on {sensors}. "
+        "An attempt's outcome is its first landing (docs/studies.md): success = touchdown within "
+        "1.0 m of the deck centre, aborted = marker unseen > 0.5 s or a final-descent check, "
+        "crashed = any contact with the water or outside the success radius, unfinished = no "
+        "landing started or ended within the budget. Turn distance: horizontal UAV-deck distance "
+        f"while following with |yaw rate| > {c.turn_rate_threshold:g} rad/s, pooled over attempts.",
+        "",
+        chase_table(chase),
+        "",
+        "Paper (VRX + MRS): median turn distance 0.67 m (CurviTrack) vs 0.97 m (12D LKF), ~80 % "
+        "within 1.0 m, twice as many within 0.5 m; landings 25/50 vs 18/50.",
+        "",
+        f"![turn distances]({_link(chase_files['histogram'], out_dir)})",
+        "",
+        f"![example run]({_link(chase_files['example'], out_dir)})",
+        "",
+    ]
+    if goals:
+        lines += ["### Goals of the issue", "", "| goal | measured | met |", "|---|---|---|"]
+        lines += [f"| {g.name} | {g.measured} | {'yes' if g.met else 'NO'} |" for g in goals]
+        lines.append("")
+    lines += [
+        "Per-attempt rows: "
+        f"[{chase_files['attempts'].name}]({_link(chase_files['attempts'], out_dir)}); "
+        f"statistics as JSON: [{chase_files['results'].name}]"
+        f"({_link(chase_files['results'], out_dir)}).",
+        "",
+    ]
+    path = out_dir / "report.md"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines))
+    return path
