@@ -1,0 +1,169 @@
+"""The chase study: outcome rules, pooled statistics, seeding, bad input and a tiny real study."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from curvitrack.cli import main
+from curvitrack.configbase import build_config
+from curvitrack.control.mission import LandingAttempt
+from curvitrack.errors import InputError
+from curvitrack.sim.closed_loop import ChaseConfig, ChaseResult, Contact, check_chase
+from curvitrack.studies.chase_study import (
+    AttemptRecord,
+    ChaseStudyConfig,
+    classify,
+    run_chase_study,
+    summarise,
+    turn_distances,
+    write_outputs,
+)
+from curvitrack.studies.report import chase_goals
+
+
+def _run(attempts, contact, modes=("follow",) * 4, rates=(0.0, 0.2, -0.3, 0.05)):
+    n = len(modes)
+    return ChaseResult(
+        predictor="curvitrack",
+        seed=0,
+        t=np.arange(n) * 0.05,
+        uav=np.zeros((n, 3)),
+        deck=np.zeros((n, 3)),
+        mode=list(modes),
+        distance=np.arange(n, dtype=float),
+        vessel_heading_rate=np.asarray(rates, dtype=float),
+        marker_age=np.zeros(n),
+        solve_time=np.zeros(n),
+        events=[],
+        attempts=attempts,
+        contact=contact,
+        measurements=n,
+        frames=n,
+        wall_time=1.0,
+        real_time_factor=1.0,
+    )
+
+
+def _attempt(outcome):
+    return LandingAttempt(start=1.0, end=2.0, outcome=outcome, reason="")
+
+
+TOUCHDOWN = Contact(3.0, "touchdown", 0.1, True)
+
+
+def test_outcome_is_decided_by_the_first_landing_and_crashes_win():
+    assert classify(_run([_attempt("touchdown")], TOUCHDOWN)) == "success"
+    # aborted first, then landed on the retry: the attempt counts as aborted
+    assert classify(_run([_attempt("abort"), _attempt("touchdown")], TOUCHDOWN)) == "aborted"
+    assert classify(_run([_attempt("abort")], None)) == "aborted"
+    crash = Contact(3.0, "crash", 1.4, False)
+    assert classify(_run([_attempt("abort"), _attempt(None)], crash)) == "crashed"
+    outside = Contact(3.0, "touchdown", 1.05, False)
+    assert classify(_run([_attempt(None)], outside)) == "crashed"
+    assert classify(_run([], None)) == "unfinished"  # never followed long enough to start
+    assert classify(_run([_attempt(None)], None)) == "unfinished"  # still at the gate
+
+
+def test_turn_distances_keep_follow_ticks_above_the_rate_threshold_only():
+    run = _run([], None, modes=("follow", "follow", "landing", "follow"))
+    # rates 0.0, 0.2, -0.3, 0.05: only tick 1 is a follow tick in a turn (tick 2 is landing)
+    np.testing.assert_array_equal(turn_distances(run, 0.1), [1.0])
+
+
+def _record(outcome, distances, time_to_land=None):
+    return AttemptRecord(
+        "curvitrack", 0, 0, 10.0, 11.0, outcome, time_to_land, outcome == "success", 0, None,
+        np.asarray(distances, dtype=float), 10, 0, 20.0, 1.0,
+    )  # fmt: skip
+
+
+def test_summary_pools_distances_and_counts_outcomes_with_a_wilson_interval():
+    records = [
+        _record("success", [0.2, 0.4], 4.0),
+        _record("success", [0.6], 6.0),
+        _record("aborted", [1.2, 0.3]),
+        _record("unfinished", []),
+    ]
+    s = summarise("curvitrack", records)
+    assert s.counts == {"success": 2, "aborted": 1, "crashed": 0, "unfinished": 1}
+    assert s.median_turn_distance == pytest.approx(0.4)
+    assert s.within_0_5 == pytest.approx(3 / 5) and s.within_1_0 == pytest.approx(4 / 5)
+    assert s.mean_time_to_land == pytest.approx(5.0)
+    low, high = s.success_interval
+    assert low < 0.5 < high and 0.0 < low and high < 1.0
+    assert s.as_json()["landings"] == {
+        "attempts": 4, "success": 2, "aborted": 1, "crashed": 0, "unfinished": 1,
+    }  # fmt: skip
+
+
+def test_landing_requests_are_seeded_equal_across_methods_and_inside_the_window():
+    config = ChaseStudyConfig(landing_window=(5.0, 9.0))
+    times = [config.landing_time(i) for i in range(20)]
+    assert times == [config.landing_time(i) for i in range(20)]
+    assert all(5.0 <= t <= 9.0 for t in times) and len(set(times)) == 20
+    assert config.chase_config(7.0, "lkf12").landing_time == 7.0
+    assert config.chase_config(7.0, "lkf12").duration == pytest.approx(7.0 + config.landing_budget)
+    four = config.model_copy(update={"baseline_sensors": "four"})
+    assert four.chase_config(7.0, "lkf12").sensors == ("apriltag", "uvdar", "gnss", "imu")
+    assert four.chase_config(7.0, "curvitrack").sensors == ("apriltag",)
+
+
+def test_bad_study_input_is_an_error_naming_the_field():
+    with pytest.raises(InputError, match="landing_window"):
+        build_config(ChaseStudyConfig, {"landing_window": (20.0, 10.0)})
+    with pytest.raises(InputError, match="methods"):
+        build_config(ChaseStudyConfig, {"methods": ["kalman"]})
+    with pytest.raises(InputError, match="attempts"):
+        build_config(ChaseStudyConfig, {"attempts": 0})
+    # the vessel cannot hold it
+    with pytest.raises(InputError, match="speed"):
+        check_chase(ChaseConfig(speed=7.0))
+    # the UAV (MRS 'slow' set, 1 m/s) cannot keep up with a 3 m/s deck
+    with pytest.raises(InputError, match=r"speed.*horizontal speed bound"):
+        check_chase(build_config(ChaseConfig, {"mpc": {"constraints": "slow"}}))
+    # the camera cannot see the marker from the follow height
+    with pytest.raises(InputError, match="follow_height"):
+        check_chase(ChaseConfig(mission={"follow_height": 12.0, "search_height": 12.0}))
+    with pytest.raises(InputError, match="sensors"):
+        build_config(ChaseConfig, {"sensors": ["gnss"]})
+
+
+@pytest.fixture(scope="module")
+def tiny_study():
+    config = ChaseStudyConfig(attempts=1, landing_window=(16.0, 16.0), landing_budget=8.0)
+    return run_chase_study(config, workers=1, progress=False)
+
+
+def test_a_tiny_study_runs_both_methods_and_lands(tiny_study, tmp_path):
+    result = tiny_study
+    assert set(result.summaries) == {"curvitrack", "lkf12"}
+    for method, s in result.summaries.items():
+        assert s.attempts == 1 and sum(s.counts.values()) == 1
+        assert s.counts["crashed"] == 0
+        assert s.turn_samples > 0 and 0.0 < s.median_turn_distance < 2.0
+        assert result.examples[method].seed == 0
+    # CurviTrack lands from a request on the straight after the first turn (3 m/s)
+    assert result.summaries["curvitrack"].counts["success"] == 1
+    written = write_outputs(tmp_path, result)
+    for key in ("histogram", "example"):
+        assert written[key].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    payload = json.loads(written["results"].read_text())
+    assert payload["curvitrack"]["landings"]["attempts"] == 1
+    rows = written["attempts"].read_text().splitlines()
+    assert len(rows) == 3 and rows[0].startswith("method,index,seed")
+    goals = chase_goals(result)
+    assert [g.name for g in goals][2] == "zero crashes" and goals[2].met
+
+
+def test_study_command_prints_the_issue_json(tmp_path, capsys):
+    code = main(
+        ["study", "chase", "--attempts", "1", "--workers", "1", "--speed", "7", "--out",
+         str(tmp_path), "--json", "--no-progress"]
+    )  # fmt: skip
+    assert code == 2  # 7 m/s is beyond the vessel: an error before any run
+    assert "speed" in capsys.readouterr().err
+    assert not math.isnan(ChaseStudyConfig().speed)
