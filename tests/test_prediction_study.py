@@ -1,0 +1,49 @@
+"""Tuning search and prediction study on small inputs."""
+
+import json
+import math
+
+import pytest
+
+from curvitrack.errors import InputError
+from curvitrack.studies.prediction_cases import CaseSettings
+from curvitrack.studies.prediction_study import run_prediction_study, write_outputs
+from curvitrack.studies.tuning import TUNABLE, TUNING_CASES, coordinate_search, tune_method
+
+
+def test_coordinate_search_finds_the_minimum_of_a_log_space_bowl():
+    target = {"a": 0.3, "b": 8.0}
+
+    def cost(p):
+        return sum(math.log(p[k] / target[k]) ** 2 for k in p)
+
+    best, value, evaluations, history = coordinate_search(cost, {"a": 1.0, "b": 1.0}, budget=60)
+    assert evaluations <= 60 and len(history) == evaluations
+    assert value < cost({"a": 1.0, "b": 1.0})
+    for name in target:
+        assert abs(math.log(best[name] / target[name])) < math.log(1.5)
+
+
+def test_tuning_never_sees_the_evaluation_scenario_and_tunes_every_method():
+    assert all(scenario != "figure8" for scenario, _ in TUNING_CASES)
+    assert all(seed != 7 for _, seed in TUNING_CASES)
+    assert set(TUNABLE) == {"curvitrack", "lkf12", "ukf3d"}
+    assert "lateral_drag_per_s" in TUNABLE["curvitrack"]
+    with pytest.raises(InputError):
+        tune_method("kalman", [], CaseSettings(), budget=3)
+
+
+def test_study_writes_table_figure_and_json(tmp_path):
+    settings = CaseSettings(duration=40.0, warmup_s=10.0, every_s=0.5)
+    result = run_prediction_study(settings, methods=("curvitrack", "lkf12"))
+    written = write_outputs(tmp_path, result, settings)
+    assert all(path.exists() and path.stat().st_size > 0 for path in written.values())
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert set(data["horizons"]) == {"1", "2"}
+    for horizon in ("1", "2"):
+        for method in ("curvitrack", "lkf12"):
+            stats = data["horizons"][horizon][method]
+            assert set(stats) == {"mean", "max", "std"}
+            assert 0 < stats["mean"] <= stats["max"]
+    assert data["horizons"]["2"]["curvitrack"]["mean"] > data["horizons"]["1"]["curvitrack"]["mean"]
+    assert "| 1 s | curvitrack |" in (tmp_path / "table.md").read_text()
