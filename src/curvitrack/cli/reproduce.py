@@ -7,9 +7,13 @@ from pathlib import Path
 
 import click
 
-#: study sizes: (prediction study duration [s], chase attempts per method). The default fits the
-#: 15-minute budget on the project's 2-core machine, --quick the 3-minute one (docs/studies.md).
-SIZES = {"default": (120.0, 50), "quick": (60.0, 6)}
+#: study sizes as config overrides of the prediction study (CaseSettings) and the chase study
+#: (ChaseStudyConfig). The default fits the 15-minute budget on the project's 2-core machine,
+#: --quick the 3-minute one (measured: docs/studies.md).
+SIZES: dict[str, dict[str, dict]] = {
+    "default": {"prediction": {"duration": 120.0}, "chase": {"attempts": 50}},
+    "quick": {"prediction": {"duration": 60.0}, "chase": {"attempts": 6}},
+}
 
 
 @click.command()
@@ -37,14 +41,16 @@ def reproduce(
     from curvitrack.studies.prediction_cases import CaseSettings
     from curvitrack.studies.report import write_report
 
-    duration, default_attempts = SIZES["quick" if quick else "default"]
-    attempts = default_attempts if attempts is None else attempts
+    size = SIZES["quick" if quick else "default"]
     if workers < 1:
         raise InputError(f"--workers must be >= 1, got {workers}")
-    chase_config = build_config(
-        ChaseStudyConfig, {"attempts": attempts, "seed": seed}, source="reproduce options"
-    )
-    settings = build_config(CaseSettings, {"duration": duration}, source="reproduce options")
+    chase_values = {**size["chase"], "seed": seed}
+    if attempts is not None:
+        chase_values["attempts"] = attempts
+    chase_config = build_config(ChaseStudyConfig, chase_values, source="reproduce options")
+    attempts = chase_config.attempts
+    settings = build_config(CaseSettings, size["prediction"], source="reproduce options")
+    duration = settings.duration
 
     timings: dict[str, float] = {}
     start = time.perf_counter()
