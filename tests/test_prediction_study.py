@@ -47,3 +47,24 @@ def test_study_writes_table_figure_and_json(tmp_path):
             assert 0 < stats["mean"] <= stats["max"]
     assert data["horizons"]["2"]["curvitrack"]["mean"] > data["horizons"]["1"]["curvitrack"]["mean"]
     assert "| 1 s | curvitrack |" in (tmp_path / "table.md").read_text()
+
+
+def test_sideslip_measures_a_steady_crab_and_its_correction_removes_it():
+    import numpy as np
+
+    from curvitrack.io.poselog import PoseLog
+    from curvitrack.studies.realdata_study import sideslip, with_heading_offset
+
+    t = np.arange(0.0, 60.0, 0.2)
+    angle = 0.1 * t
+    course = angle  # moving along a 15 m circle at 1.5 m/s ...
+    log = PoseLog(
+        t=t,
+        x=15 * np.sin(angle),
+        y=15 - 15 * np.cos(angle),
+        z=0 * t,
+        heading=course - np.radians(12.0),
+    )  # ... with the hull pointing 12 deg inside
+    slip = sideslip(log)
+    assert abs(slip.median_deg - 12.0) < 0.5 and slip.spread_deg < 0.5
+    assert abs(sideslip(with_heading_offset(log, slip.median_deg)).median_deg) < 0.5

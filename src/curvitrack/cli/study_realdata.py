@@ -15,8 +15,17 @@ import click
 )
 @click.option("--horizons", default="1,2", show_default=True, help="Comma-separated horizons [s].")
 @click.option("--warmup", type=float, default=10.0, show_default=True, help="Not scored [s].")
+@click.option(
+    "--every",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Score at most one prediction per EVERY seconds (0: every row) [s].",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-def realdata(logs: tuple[Path, ...], horizons: str, warmup: float, as_json: bool) -> None:
+def realdata(
+    logs: tuple[Path, ...], horizons: str, warmup: float, every: float, as_json: bool
+) -> None:
     """Score curvitrack, lkf12, ukf3d on pose LOGS (from import-nmea / import-log).
 
     Also prints each log's sideslip (course over ground minus heading while faster than
@@ -28,7 +37,8 @@ def realdata(logs: tuple[Path, ...], horizons: str, warmup: float, as_json: bool
 
     h = parse_horizons(horizons)
     warmup = require_finite("--warmup", warmup, non_negative=True)
-    results = run_realdata_study(list(logs), h, warmup)
+    every = require_finite("--every", every, non_negative=True)
+    results = run_realdata_study(list(logs), h, warmup, every)
     if as_json:
         click.echo(
             json.dumps(
@@ -57,5 +67,6 @@ def realdata(logs: tuple[Path, ...], horizons: str, warmup: float, as_json: bool
         )
     click.echo(
         "cells: mean xy error [m]; each method on the pose log alone; warm-up "
-        f"{warmup:g} s; curvitrack-crab: heading corrected by the median sideslip"
+        f"{warmup:g} s; scored every {every:g} s; "
+        "curvitrack-crab: heading corrected by the median sideslip"
     )

@@ -74,27 +74,32 @@ def with_heading_offset(log: PoseLog, offset_deg: float) -> PoseLog:
 
 
 def score_log(
-    log: PoseLog, methods, horizons, warmup_s: float
+    log: PoseLog, methods, horizons, warmup_s: float, every_s: float = 0.0
 ) -> dict[str, dict[float, ErrorStats]]:
     """Each method on the pose log alone; plus ``curvitrack-crab`` (steady sideslip removed)."""
     results = {}
     for method in methods:
         predictor = make_predictor(method, method_config(method, ("apriltag",)))
         results[method] = evaluate(
-            predictor, pose_measurements(log), log, horizons, warmup_s=warmup_s
+            predictor, pose_measurements(log), log, horizons, warmup_s=warmup_s, every_s=every_s
         )
     slip = sideslip(log)
     if "curvitrack" in methods and slip.samples:
         corrected = with_heading_offset(log, slip.median_deg)
         predictor = make_predictor("curvitrack", method_config("curvitrack", ("apriltag",)))
         results["curvitrack-crab"] = evaluate(
-            predictor, pose_measurements(corrected), log, horizons, warmup_s=warmup_s
+            predictor,
+            pose_measurements(corrected),
+            log,
+            horizons,
+            warmup_s=warmup_s,
+            every_s=every_s,
         )
     return results
 
 
 def run_realdata_study(
-    logs: list[Path], horizons, warmup_s: float, methods=tuple(METHODS)
+    logs: list[Path], horizons, warmup_s: float, every_s: float = 0.0, methods=tuple(METHODS)
 ) -> dict[str, dict]:
     """log name -> {"sideslip": Sideslip, "stats": method -> horizon -> ErrorStats}."""
     out = {}
