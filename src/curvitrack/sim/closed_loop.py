@@ -106,6 +106,15 @@ class ChaseConfig(Config):
         description="sensors simulated and fed to the predictor: 'apriltag' (always: the "
         "mission's marker) and any of 'uvdar', 'gnss', 'imu' (the paper's baselines fuse all four)",
     )
+    forecast_coast_limit: float = Field(
+        2.0,
+        gt=0.0,
+        description="the predictor's forecast goes to the mission only while the marker was seen "
+        "within this time [s]; older, the mission searches around the last known deck. 2 s is the "
+        "longest horizon the paper evaluates (Table I); a forecast coasting far beyond it drifts, "
+        "in heave too: measured here at 5 m/s, a search centred on a 26 s old CurviTrack "
+        "forecast followed its extrapolated deck height down into the water",
+    )
     vessel_sim: VesselSimConfig = VesselSimConfig()
     uav: UAVSimConfig = UAVSimConfig()
     apriltag: AprilTagConfig = AprilTagConfig()
@@ -392,7 +401,8 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
         if control:
             state = uav.mpc_state()
             forecast = None
-            if predictor.initialised:
+            fresh = seen_at is not None and t - seen_at <= config.forecast_coast_limit
+            if predictor.initialised and fresh:
                 try:
                     forecast = _forecast(predictor, t + tau)
                 except Exception as error:

@@ -9,27 +9,35 @@ import numpy as np
 
 from curvitrack.plotting import new_figure, save_figure
 
-#: histogram bins of the horizontal UAV-deck distance [m] (0.1 m wide, up to 3 m; larger values
-#: are counted in the last bin so the shares add up to 1).
-BIN_EDGES = np.arange(0.0, 3.0001, 0.1)
+#: histogram bin width of the horizontal UAV-deck distance [m] and the smallest axis range [m]
+#: (the axis reaches the 99th percentile; larger values count in the last bin).
+BIN_WIDTH = 0.05
+MIN_RANGE = 1.5
+
+
+def _bin_edges(samples: list[np.ndarray]) -> np.ndarray:
+    pooled = np.concatenate(samples) if samples else np.zeros(0)
+    top = MIN_RANGE if pooled.size == 0 else max(MIN_RANGE, float(np.quantile(pooled, 0.99)))
+    return np.arange(0.0, np.ceil(top / BIN_WIDTH) * BIN_WIDTH + 1e-9, BIN_WIDTH)
 
 
 def write_histogram(path: str | Path, result) -> Path:
-    """Share of turn ticks per 0.1 m distance bin, one bar series per method, with the 0.5 m and
+    """Share of turn ticks per distance bin, one bar series per method, with the 0.5 m and
     1.0 m marks and each method's median (paper Fig. 5)."""
     fig, (ax,) = new_figure(width=7.0, height=4.2)
     methods = list(result.summaries)
-    width = 0.1 / max(1, len(methods))
+    pooled = {m: np.concatenate([r.turn_distances for r in result.records[m]]) for m in methods}
+    edges = _bin_edges(list(pooled.values()))
+    width = BIN_WIDTH / max(1, len(methods))
     for k, method in enumerate(methods):
-        distances = np.concatenate([r.turn_distances for r in result.records[method]])
+        distances = pooled[method]
         if distances.size == 0:
             continue
-        clipped = np.minimum(distances, BIN_EDGES[-1] - 1e-9)
-        counts, _ = np.histogram(clipped, BIN_EDGES)
+        counts, _ = np.histogram(np.minimum(distances, edges[-1] - 1e-9), edges)
         share = counts / distances.size
         s = result.summaries[method]
         bars = ax.bar(
-            BIN_EDGES[:-1] + k * width,
+            edges[:-1] + k * width,
             share,
             width=width,
             align="edge",
