@@ -62,8 +62,8 @@ def test_outcome_is_decided_by_the_first_landing_and_crashes_win():
     assert classify(_run([_attempt("abort")], None)) == "aborted"
     crash = Contact(3.0, "crash", 1.4, False)
     assert classify(_run([_attempt("abort"), _attempt(None)], crash)) == "crashed"
-    outside = Contact(3.0, "touchdown", 1.05, False)
-    assert classify(_run([_attempt(None)], outside)) == "crashed"
+    outside = Contact(3.0, "touchdown", 1.05, False)  # on the deck, beyond the success radius
+    assert classify(_run([_attempt("abort")], outside)) == "missed"
     assert classify(_run([], None)) == "unfinished"  # never followed long enough to start
     assert classify(_run([_attempt(None)], None)) == "unfinished"  # still at the gate
 
@@ -89,14 +89,14 @@ def test_summary_pools_distances_and_counts_outcomes_with_a_wilson_interval():
         _record("unfinished", []),
     ]
     s = summarise("curvitrack", records)
-    assert s.counts == {"success": 2, "aborted": 1, "crashed": 0, "unfinished": 1}
+    assert s.counts == {"success": 2, "aborted": 1, "crashed": 0, "missed": 0, "unfinished": 1}
     assert s.median_turn_distance == pytest.approx(0.4)
     assert s.within_0_5 == pytest.approx(3 / 5) and s.within_1_0 == pytest.approx(4 / 5)
     assert s.mean_time_to_land == pytest.approx(5.0)
     low, high = s.success_interval
     assert low < 0.5 < high and 0.0 < low and high < 1.0
     assert s.as_json()["landings"] == {
-        "attempts": 4, "success": 2, "aborted": 1, "crashed": 0, "unfinished": 1,
+        "attempts": 4, "success": 2, "aborted": 1, "crashed": 0, "missed": 0, "unfinished": 1,
     }  # fmt: skip
 
 

@@ -16,6 +16,7 @@ def test_reproduce_writes_one_report_with_both_studies(tmp_path, monkeypatch, ca
         "chase": {"attempts": 1, "landing_window": (16.0, 16.0), "landing_budget": 6.0},
     }
     monkeypatch.setitem(reproduce.SIZES, "quick", tiny)
+    monkeypatch.setattr(reproduce, "SPEEDS", (3.0,))
     code = main(["reproduce", "--out", str(tmp_path), "--quick", "--no-progress"])
     assert code == 0
     out = capsys.readouterr().out
@@ -30,7 +31,7 @@ def test_reproduce_writes_one_report_with_both_studies(tmp_path, monkeypatch, ca
     assert len(links) == 3
     for link in links:
         assert (tmp_path / link).read_bytes()[:4] == b"\x89PNG"
-    assert "| zero crashes |" in text
+    assert "| zero crashes |" in text and "### `fast` at 3 m/s" in text
 
 
 def test_reproduce_rejects_bad_options(tmp_path, capsys):

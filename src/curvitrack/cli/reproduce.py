@@ -12,8 +12,11 @@ import click
 #: --quick the 3-minute one (measured: docs/studies.md).
 SIZES: dict[str, dict[str, dict]] = {
     "default": {"prediction": {"duration": 120.0}, "chase": {"attempts": 50}},
-    "quick": {"prediction": {"duration": 60.0}, "chase": {"attempts": 6}},
+    "quick": {"prediction": {"duration": 60.0}, "chase": {"attempts": 8}},
 }
+#: vessel speeds of the chase study [m/s]: 3 m/s, the paper's fastest water run (the study's
+#: default), and 4 m/s, where the turns (0.4 rad/s) start to separate the predictors.
+SPEEDS = (3.0, 4.0)
 
 
 @click.command()
@@ -59,11 +62,16 @@ def reproduce(
     prediction_files = prediction_study.write_outputs(out / "prediction", prediction, settings)
     timings["prediction"] = time.perf_counter() - start
 
-    start = time.perf_counter()
-    click.echo(f"chase study: {attempts} attempts x {len(chase_config.methods)} methods ...")
-    chase = run_chase_study(chase_config, workers=workers, progress=not no_progress)
-    chase_files = write_outputs(out / "chase", chase)
-    timings["chase"] = time.perf_counter() - start
+    chases = []
+    for speed in SPEEDS:
+        start = time.perf_counter()
+        config = chase_config.model_copy(update={"speed": speed})
+        click.echo(
+            f"chase study at {speed:g} m/s: {attempts} attempts x {len(config.methods)} methods ..."
+        )
+        chase = run_chase_study(config, workers=workers, progress=not no_progress)
+        chases.append((chase, write_outputs(out / f"chase-{speed:g}ms", chase)))
+        timings[f"chase {speed:g} m/s"] = time.perf_counter() - start
 
     header = (prediction_files["table.md"]).read_text().split("|", 1)[0]
     report = write_report(
@@ -71,8 +79,7 @@ def reproduce(
         prediction_table=prediction_study.table_markdown(prediction),
         prediction_header=header,
         prediction_figure=prediction_files["figure"],
-        chase=chase,
-        chase_files=chase_files,
+        chases=chases,
         command=f"curvitrack reproduce --out {out}{' --quick' if quick else ''} "
         f"--attempts {attempts} --workers {workers} --seed {seed}",
         timings=timings,

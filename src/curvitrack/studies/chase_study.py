@@ -11,12 +11,13 @@ closed-loop run (:func:`curvitrack.sim.closed_loop.run_chase`, seed = base seed 
 3. the run goes on until contact (touchdown or crash) or ``landing_budget`` seconds after the
    request; after an abort the UAV climbs, re-acquires and retries within the run.
 
-The attempt's **outcome** (:func:`classify`) is decided by its first landing:
-``crashed`` (any contact with the water, or a touchdown outside the success radius, at any time in
-the run), else ``aborted`` (the first landing was aborted: marker unseen > 0.5 s, or a final-
-descent check), else ``success`` (the first landing touched down within 1.0 m of the centre, gear
-within 0.15 m of the deck), else ``unfinished`` (no landing started, or it had not ended, within
-the budget). ``landed_in_run`` says whether the run touched down at all, retries included.
+The attempt's **outcome** (:func:`classify`) is decided by its first landing: ``crashed`` (the
+gear touched the water, off the deck, at any time in the run), else ``missed`` (it touched the
+deck outside the 1.0 m success radius), else ``aborted`` (the first landing was aborted: marker
+unseen > 0.5 s, or a final-descent check), else ``success`` (the first landing touched down
+within 1.0 m of the centre, gear within 0.15 m of the deck), else ``unfinished`` (no landing
+started, or it had not ended, within the budget). ``landed_in_run`` says whether the run touched
+down at all, retries included.
 
 Tracking (Fig. 5): the horizontal UAV-deck distance at every control tick in which the mission was
 in FOLLOW mode and the vessel turned faster than ``turn_rate_threshold`` (0.1 rad/s, paper),
@@ -49,7 +50,7 @@ PAPER = {
     "lkf12": {"median_turn_distance_m": 0.97, "success": 18},
     "attempts": 50,
 }
-OUTCOMES = ("success", "aborted", "crashed", "unfinished")
+OUTCOMES = ("success", "aborted", "crashed", "missed", "unfinished")
 METHODS = ("curvitrack", "lkf12")
 
 
@@ -176,8 +177,10 @@ class AttemptRecord:
 def classify(result: ChaseResult) -> str:
     """The attempt's outcome from one run (module docstring)."""
     contact = result.contact
-    if contact is not None and not contact.success:
+    if contact is not None and contact.kind == "crash":
         return "crashed"
+    if contact is not None and not contact.success:
+        return "missed"
     if not result.attempts:
         return "unfinished"
     first = result.attempts[0]
@@ -357,7 +360,7 @@ def table_markdown(result: ChaseStudyResult) -> str:
     """The study's table with the paper's numbers beside ours."""
     lines = [
         "| method | median turn distance [m] (paper) | within 0.5 m | within 1.0 m (paper) "
-        "| success / aborted / crashed / unfinished of N | success rate [95% Wilson] "
+        "| success / aborted / crashed / missed / unfinished of N | success [95% Wilson] "
         "(paper) | mean time to land [s] | landed in run (retries incl.) |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -373,7 +376,8 @@ def table_markdown(result: ChaseStudyResult) -> str:
             f"| {method} | {_fmt(s.median_turn_distance)} ({_fmt(paper_d)}) "
             f"| {_fmt(100 * s.within_0_5, 0)} % "
             f"| {_fmt(100 * s.within_1_0, 0)} % ({'~80 %' if paper_w else '-'}) "
-            f"| {c['success']} / {c['aborted']} / {c['crashed']} / {c['unfinished']} of "
+            f"| {c['success']} / {c['aborted']} / {c['crashed']} / {c['missed']} / "
+            f"{c['unfinished']} of "
             f"{s.attempts} "
             f"| {100 * c['success'] / s.attempts:.0f} % [{100 * low:.0f}, {100 * high:.0f}] "
             f"({paper_rate}) "

@@ -34,6 +34,7 @@ def chase_goals(result: ChaseStudyResult) -> list[Goal]:
     ct_rate = ct.counts["success"] / ct.attempts
     lkf_rate = lkf.counts["success"] / lkf.attempts
     crashes = sum(x.counts["crashed"] for x in s.values())
+    missed = sum(x.counts["missed"] for x in s.values())
     return [
         Goal(
             "CurviTrack median turn distance <= 0.7 x the 12D LKF's",
@@ -48,6 +49,11 @@ def chase_goals(result: ChaseStudyResult) -> list[Goal]:
         ),
         Goal("zero crashes", f"{crashes} crashes in all attempts", crashes == 0),
         Goal(
+            "no touchdown outside the success radius",
+            f"{missed} touchdowns beyond 1.0 m (on the deck)",
+            missed == 0,
+        ),
+        Goal(
             "CurviTrack median turn distance <= 0.5 m",
             f"{ct.median_turn_distance:.2f} m",
             ct.median_turn_distance <= 0.5,
@@ -60,14 +66,51 @@ def _link(path: Path, base: Path) -> str:
     return Path(os.path.relpath(path, base)).as_posix()
 
 
+def chase_section(chase: ChaseStudyResult, files: dict[str, Path], out_dir: Path) -> list[str]:
+    """The Markdown lines of one chase study (one vessel speed)."""
+    c = chase.config
+    sensors = (
+        "the same AprilTag poses"
+        if c.baseline_sensors == "apriltag"
+        else "AprilTag, UVDAR, GNSS and IMU for the 12D LKF, AprilTag for CurviTrack"
+    )
+    lines = [
+        f"### `{c.vessel}` at {c.speed:g} m/s",
+        "",
+        f"Triangle with 120 deg turns (radius {c.chase.vessel_sim.geometry.triangle_radius:g} m, "
+        f"yaw rate {c.speed / c.chase.vessel_sim.geometry.triangle_radius:.2f} rad/s in turns), "
+        f"sea state `{c.sea_state}`; {c.attempts} attempts per method (seeds "
+        f"{c.seed}..{c.seed + c.attempts - 1}), each a closed-loop run with the landing requested "
+        f"at a random time in [{c.landing_window[0]:g}, {c.landing_window[1]:g}] s; both "
+        f"predictors on {sensors}. Wall time {chase.wall:.0f} s.",
+        "",
+        chase_table(chase),
+        "",
+        f"![turn distances, {c.speed:g} m/s]({_link(files['histogram'], out_dir)})",
+        "",
+        f"![example run, {c.speed:g} m/s]({_link(files['example'], out_dir)})",
+        "",
+    ]
+    goals = chase_goals(chase)
+    if goals:
+        lines += ["Goals of the issue:", "", "| goal | measured | met |", "|---|---|---|"]
+        lines += [f"| {g.name} | {g.measured} | {'yes' if g.met else 'NO'} |" for g in goals]
+        lines.append("")
+    lines += [
+        f"Per-attempt rows: [{files['attempts'].name}]({_link(files['attempts'], out_dir)}); "
+        f"statistics as JSON: [{files['results'].name}]({_link(files['results'], out_dir)}).",
+        "",
+    ]
+    return lines
+
+
 def write_report(
     out_dir: Path,
     *,
     prediction_table: str,
     prediction_header: str,
     prediction_figure: Path,
-    chase: ChaseStudyResult,
-    chase_files: dict[str, Path],
+    chases: list[tuple[ChaseStudyResult, dict[str, Path]]],
     command: str,
     timings: dict[str, float],
 ) -> Path:
@@ -76,18 +119,12 @@ def write_report(
     Args:
         prediction_table: the prediction study's Markdown table (paper's Table I beside ours).
         prediction_header: one paragraph on what the prediction study simulated.
-        prediction_figure, chase_files: the PNGs (and tables) to link, relative to ``out_dir``.
+        prediction_figure: its PNG; chases: each chase study with its written files (linked
+            relative to ``out_dir``).
         command: the command line that produced the report.
         timings: wall time per part [s].
     """
     out_dir = Path(out_dir)
-    c = chase.config
-    goals = chase_goals(chase)
-    sensors = (
-        "the same AprilTag poses"
-        if c.baseline_sensors == "apriltag"
-        else "AprilTag, UVDAR, GNSS and IMU for the 12D LKF, AprilTag for CurviTrack"
-    )
     lines = [
         "# CurviTrack: reproduction report",
         "",
@@ -97,7 +134,7 @@ def write_report(
         "",
         "## Trajectory prediction (paper Table I, Fig. 3)",
         "",
-        prediction_header.strip(),
+        prediction_header.strip().lstrip("#").strip(),
         "",
         prediction_table.strip(),
         "",
@@ -105,38 +142,19 @@ def write_report(
         "",
         "## Chasing and landing (paper Figs. 4, 5 and the landing counts)",
         "",
-        f"Triangle with 120 deg turns (radius {c.chase.vessel_sim.geometry.triangle_radius:g} m), "
-        f"vessel preset `{c.vessel}` at {c.speed:g} m/s, sea state `{c.sea_state}`; "
-        f"{c.attempts} attempts per method (seeds {c.seed}..{c.seed + c.attempts - 1}), each a "
-        f"closed-loop run with the landing requested at a random time in "
-        f"[{c.landing_window[0]:g}, {c.landing_window[1]:g}] s; both predictors on {sensors}. "
-        "An attempt's outcome is its first landing (docs/studies.md): success = touchdown within "
-        "1.0 m of the deck centre, aborted = marker unseen > 0.5 s or a final-descent check, "
-        "crashed = any contact with the water or outside the success radius, unfinished = no "
-        "landing started or ended within the budget. Turn distance: horizontal UAV-deck distance "
-        f"while following with |yaw rate| > {c.turn_rate_threshold:g} rad/s, pooled over attempts.",
-        "",
-        chase_table(chase),
-        "",
         "Paper (VRX + MRS): median turn distance 0.67 m (CurviTrack) vs 0.97 m (12D LKF), ~80 % "
         "within 1.0 m, twice as many within 0.5 m; landings 25/50 vs 18/50.",
         "",
-        f"![turn distances]({_link(chase_files['histogram'], out_dir)})",
-        "",
-        f"![example run]({_link(chase_files['example'], out_dir)})",
-        "",
-    ]
-    if goals:
-        lines += ["### Goals of the issue", "", "| goal | measured | met |", "|---|---|---|"]
-        lines += [f"| {g.name} | {g.measured} | {'yes' if g.met else 'NO'} |" for g in goals]
-        lines.append("")
-    lines += [
-        "Per-attempt rows: "
-        f"[{chase_files['attempts'].name}]({_link(chase_files['attempts'], out_dir)}); "
-        f"statistics as JSON: [{chase_files['results'].name}]"
-        f"({_link(chase_files['results'], out_dir)}).",
+        "An attempt's outcome is its first landing (docs/studies.md): success = touchdown within "
+        "1.0 m of the deck centre with the gear within 0.15 m of the deck; aborted = marker "
+        "unseen > 0.5 s or a final-descent check; crashed = the gear on the water; missed = on "
+        "the deck beyond 1.0 m; unfinished = no landing started or ended within the budget. Turn "
+        "distance: horizontal UAV-deck distance while following with |yaw rate| > 0.1 rad/s, "
+        "pooled over the attempts.",
         "",
     ]
+    for chase, files in chases:
+        lines += chase_section(chase, files, out_dir)
     path = out_dir / "report.md"
     out_dir.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines))
