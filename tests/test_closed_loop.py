@@ -62,3 +62,15 @@ def test_bad_chase_input_is_an_error_naming_it():
             "curvitrack",
             seed=0,
         )
+
+
+def test_the_baselines_can_fuse_four_sensors_and_curvitrack_refuses_gnss():
+    four = ChaseConfig(
+        scenario="straight", duration=4.0, sensors=("apriltag", "uvdar", "gnss", "imu")
+    )
+    r = run_chase(four, "lkf12", seed=2)
+    assert not r.failures and r.contact is None
+    assert r.distance[r.t > 3.0].max() < 0.5  # it follows on the fused estimate
+    with pytest.raises(InputError, match="CurviTrack uses pose sensors only"):
+        run_chase(four, "curvitrack", seed=2)
+
