@@ -40,6 +40,7 @@ def test_study_writes_table_figure_and_json(tmp_path):
     assert all(path.exists() and path.stat().st_size > 0 for path in written.values())
     data = json.loads((tmp_path / "results.json").read_text())
     assert set(data["horizons"]) == {"1", "2"}
+    assert set(data["apriltag_only"]["1"]) == {"lkf12"}
     for horizon in ("1", "2"):
         for method in ("curvitrack", "lkf12"):
             stats = data["horizons"][horizon][method]

@@ -9,7 +9,8 @@ Tuned defaults: the process-noise values (and CurviTrack's lateral drag) marked 
 by ``curvitrack tune`` (:mod:`curvitrack.studies.tuning`): the same fixed-budget coordinate search
 in log space for every method, minimising the sum of the 1 s and 2 s mean xy prediction errors on
 the simulated WAM-V lawnmower and triangle scenarios (seeds 101, 102), never on the figure-8 that
-the prediction study evaluates on. :data:`TUNING_NOTE` records the run.
+the prediction study evaluates on. :data:`TUNING_NOTE` records the run. The values are the
+search's grid points (defaults times powers of 2 and sqrt 2).
 """
 
 from __future__ import annotations
@@ -21,7 +22,12 @@ from pydantic import Field, field_validator, model_validator
 from curvitrack.configbase import Config
 from curvitrack.prediction.measurements import POSE_SENSORS, SENSOR_NAMES
 
-TUNING_NOTE = "untuned engineering guesses; run `curvitrack tune` (see docs/prediction.md) to refit"
+TUNING_NOTE = (
+    "`curvitrack tune` (budget 24 evaluations per method, 90 s cases, scored every 0.5 s) on "
+    "WAM-V lawnmower seed 101 + triangle seed 102 at 1.3 m/s, sea state vrx-task; objective = "
+    "sum over both cases of the 1 s and 2 s mean xy errors: curvitrack 0.492 -> 0.241 m, "
+    "lkf12 0.567 -> 0.552 m, ukf3d 0.353 -> 0.193 m"
+)
 
 
 class PoseNoise(Config):
@@ -222,19 +228,19 @@ class Ukf3dConfig(FilterConfig):
 
     sensors: tuple[str, ...] = SENSOR_NAMES
     vessel: UkfVesselModel = UkfVesselModel()
-    position_noise: float = Field(0.05, gt=0, description="x, y random walk [m/sqrt(s)]; tuned")
+    position_noise: float = Field(0.2, gt=0, description="x, y random walk [m/sqrt(s)]; tuned")
     heading_noise: float = Field(0.02, gt=0, description="heading random walk [rad/sqrt(s)]")
     velocity_noise: float = Field(
-        0.2, gt=0, description="surge, sway random walk [m/s/sqrt(s)]; tuned"
+        0.025, gt=0, description="surge, sway random walk [m/s/sqrt(s)]; tuned"
     )
     yaw_rate_noise: float = Field(
-        0.1, gt=0, description="yaw-rate random walk [rad/s/sqrt(s)]; tuned"
+        0.05, gt=0, description="yaw-rate random walk [rad/s/sqrt(s)]; tuned"
     )
     force_noise: float = Field(
-        100.0, gt=0, description="surge/sway force random walk [N/sqrt(s)]; tuned"
+        50.0, gt=0, description="surge/sway force random walk [N/sqrt(s)]; tuned"
     )
     moment_noise: float = Field(
-        200.0, gt=0, description="yaw moment random walk [N m/sqrt(s)]; tuned"
+        100.0, gt=0, description="yaw moment random walk [N m/sqrt(s)]; tuned"
     )
     vertical_noise: float = Field(
         0.3, gt=0, description="z, roll, pitch random walk [m or rad /sqrt(s)]"

@@ -60,10 +60,19 @@ def sensors_for(method: str, settings: CaseSettings) -> tuple[str, ...]:
 
 
 def run_case(
-    method: str, case: Case, horizons, settings: CaseSettings, **overrides
+    method: str,
+    case: Case,
+    horizons,
+    settings: CaseSettings,
+    sensors: tuple[str, ...] | None = None,
+    **overrides,
 ) -> tuple[PredictionRun, Predictor]:
-    """Run one method (default config with ``overrides``) over one case."""
-    sensors = sensors_for(method, settings)
+    """Run one method (default config with ``overrides``) over one case.
+
+    ``sensors`` replaces the study's choice (:func:`sensors_for`), e.g. for an AprilTag-only
+    ablation of the baselines.
+    """
+    sensors = sensors or sensors_for(method, settings)
     predictor = make_predictor(method, method_config(method, sensors, **overrides))
     stream = merge_by_arrival(case.logs, sensors)
     return run_predictions(predictor, stream, horizons, every_s=settings.every_s), predictor

@@ -36,15 +36,21 @@ class StudyResult:
     runs: dict[str, PredictionRun]
     case: Case
     rejections: dict[str, dict[str, int]]
+    #: the baselines with AprilTag alone (CurviTrack's information): horizon -> method -> stats
+    ablation: dict[float, dict[str, ErrorStats]]
 
-    def as_json(self) -> dict:
+    def as_json(self, with_ablation: bool = False) -> dict:
+        """``{"horizons": {"1": {method: {mean, max, std}}}}`` (plus ``"apriltag_only"``)."""
+        tables = {"horizons": self.stats, "apriltag_only": self.ablation}
         return {
-            "horizons": {
+            key: {
                 f"{h:g}": {
                     m: {k: getattr(s, k) for k in ("mean", "max", "std")} for m, s in row.items()
                 }
-                for h, row in self.stats.items()
+                for h, row in table.items()
             }
+            for key, table in tables.items()
+            if key == "horizons" or with_ablation
         }
 
 
@@ -65,7 +71,12 @@ def run_prediction_study(
         rejections[method] = dict(predictor.rejections)
         for h, errors in zip(horizons, xy_errors(run, case.truth, settings.warmup_s), strict=True):
             stats[float(h)][method] = error_stats(errors)
-    return StudyResult(stats, runs, case, rejections)
+    ablation: dict[float, dict[str, ErrorStats]] = {float(h): {} for h in horizons}
+    for method in (m for m in methods if m != "curvitrack"):
+        run, _ = run_case(method, case, horizons, settings, sensors=("apriltag",))
+        for h, errors in zip(horizons, xy_errors(run, case.truth, settings.warmup_s), strict=True):
+            ablation[float(h)][method] = error_stats(errors)
+    return StudyResult(stats, runs, case, rejections, ablation)
 
 
 def table_markdown(result: StudyResult) -> str:
@@ -81,6 +92,12 @@ def table_markdown(result: StudyResult) -> str:
             lines.append(
                 f"| {h:g} s | {method} | {s.mean:.3f} | {s.max:.3f} | {s.std:.3f} | {s.count} "
                 f"| {ref} |"
+            )
+    for h, row in result.ablation.items():
+        for method, s in row.items():
+            lines.append(
+                f"| {h:g} s | {method}, AprilTag only | {s.mean:.3f} | {s.max:.3f} | {s.std:.3f} "
+                f"| {s.count} | - |"
             )
     lines.append("")
     for h, row in result.stats.items():
@@ -155,7 +172,9 @@ def write_outputs(out_dir: Path, result: StudyResult, settings: CaseSettings) ->
         f"{', '.join(settings.baseline_sensors)}. Rejected measurements: {result.rejections}\n\n"
     )
     (out_dir / "table.md").write_text(header + table_markdown(result))
-    (out_dir / "results.json").write_text(json.dumps(result.as_json(), indent=2) + "\n")
+    (out_dir / "results.json").write_text(
+        json.dumps(result.as_json(with_ablation=True), indent=2) + "\n"
+    )
     return {
         "table.md": out_dir / "table.md",
         "table.csv": write_table_csv(out_dir / "table.csv", result),
