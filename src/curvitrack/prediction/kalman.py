@@ -1,9 +1,9 @@
-"""The one Kalman time update, measurement update and Mahalanobis gate of the project.
+"""The one Kalman covariance prediction, measurement update and Mahalanobis gate of the project.
 
-The linear filters (CurviTrack, 12D LKF, the heave predictor) and the UKF all correct their
-state with :func:`gated_update`, which takes the innovation ``y``, its covariance ``S`` and the
-state-measurement cross covariance ``C`` (``P H^T`` for a linear filter, the sigma-point cross
-covariance for the UKF):
+All filters (CurviTrack, 12D LKF, 3D UKF, the heave predictor) correct their state with
+:func:`gated_update`, which takes the innovation ``y``, its covariance ``S`` and the
+state-measurement cross covariance ``C`` (``P H^T``; the UKF's measurements are linear in its
+state, so its unscented cross covariance equals this one):
 
     d^2 = y^T S^-1 y            (gate: reject when d^2 > threshold)
     K   = C S^-1
@@ -35,9 +35,9 @@ def gate_threshold(probability: float, dimension: int) -> float:
     return float(chi2.ppf(probability, dimension))
 
 
-def time_update(x: Array, P: Array, F: Array, Q: Array) -> tuple[Array, Array]:
-    """Linear prediction ``x <- F x``, ``P <- F P F^T + Q``."""
-    return F.dot(x), F.dot(P).dot(F.T) + Q
+def covariance_time_update(P: Array, F: Array, Q: Array) -> Array:
+    """Linear covariance prediction ``P <- F P F^T + Q``."""
+    return F.dot(P).dot(F.T) + Q
 
 
 def gated_update(

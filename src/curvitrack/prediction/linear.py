@@ -17,7 +17,7 @@ import numpy as np
 from curvitrack.geometry import wrap_to_pi
 from curvitrack.prediction.base import Array, Predictor
 from curvitrack.prediction.config import FilterConfig
-from curvitrack.prediction.kalman import selected_update
+from curvitrack.prediction.kalman import covariance_time_update, selected_update
 from curvitrack.prediction.measurements import (
     ImuMeasurement,
     Measurement,
@@ -84,7 +84,7 @@ class LinearPredictor(Predictor):
         if dt == 0.0:
             return x, P
         A, Q = self._transition(dt)
-        return self._mean_step(x, A, dt), A.dot(P).dot(A.T) + Q
+        return self._mean_step(x, A, dt), covariance_time_update(P, A, Q)
 
     def _mean_step(self, x: Array, A: Array, dt: float) -> Array:
         """Mean time update; the plain constant-velocity model by default."""
