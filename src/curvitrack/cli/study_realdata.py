@@ -56,12 +56,17 @@ def realdata(
             )
         )
         return
-    header = " | ".join(f"{m} {x:g} s" for m in next(iter(results.values()))["stats"] for x in h)
+    methods = list(dict.fromkeys(m for r in results.values() for m in r["stats"]))
+    header = " | ".join(f"{m} {x:g} s" for m in methods for x in h)
     click.echo(f"| log | sideslip median / spread / p90 [deg] | {header} |")
     click.echo("|---|---|" + "---|" * (header.count("|") + 1))
     for name, r in results.items():
         s = r["sideslip"]
-        cells = " | ".join(f"{st.mean:.2f}" for per in r["stats"].values() for st in per.values())
+        cells = " | ".join(
+            f"{r['stats'][m][float(x)].mean:.2f}" if m in r["stats"] else "-"
+            for m in methods
+            for x in h
+        )
         click.echo(
             f"| {name} | {s.median_deg:+.1f} / {s.spread_deg:.1f} / {s.p90_abs_deg:.1f} | {cells} |"
         )

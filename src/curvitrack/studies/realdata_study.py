@@ -1,9 +1,11 @@
 """Predictors on recorded vessel logs, and how far real hulls break the drag model's assumption.
 
 Every method runs on the pose log alone (no other sensor was recorded), scored against the log's
-own later poses. CurviTrack assumes the velocity follows the hull: the velocity component across
-the hull decays (Ky/m). Currents, wind, leeway in turns and a heading sensor that is not aligned
-with the hull (antenna baseline) all show up as a *sideslip* beta = course over ground - heading.
+own later poses, with the same measurement noise estimated from the log
+(:func:`estimate_pose_noise`). CurviTrack assumes the velocity follows the hull: the velocity
+component across the hull decays (Ky/m). Currents, wind, leeway in turns and a heading sensor
+that is not aligned with the hull (antenna baseline) all show up as a *sideslip*
+beta = course over ground - heading.
 :func:`sideslip` measures it; :func:`run_realdata_study` also scores CurviTrack with the log's
 steady sideslip removed from the heading (``curvitrack-crab``: the calibration a user would do),
 which shows how much of CurviTrack's error the steady part causes.
@@ -21,6 +23,7 @@ from numpy.typing import NDArray
 from curvitrack.errors import InputError
 from curvitrack.geometry import angle_difference
 from curvitrack.io.poselog import PoseLog, read_pose_log
+from curvitrack.prediction.config import MeasurementNoise, PoseNoise
 from curvitrack.prediction.registry import METHODS, make_predictor, method_config
 from curvitrack.prediction.streams import pose_measurements
 from curvitrack.studies.prediction_metrics import ErrorStats, evaluate
@@ -73,20 +76,45 @@ def with_heading_offset(log: PoseLog, offset_deg: float) -> PoseLog:
     )
 
 
+def estimate_pose_noise(log: PoseLog) -> PoseNoise:
+    """Pose noise of a recorded log from its second differences (robust, conservative).
+
+    For white noise sigma on a smooth track, ``p(i+1) - 2 p(i) + p(i-1)`` has the std
+    ``sqrt(6) sigma``; the median absolute value (x 1.4826 for a normal std) is robust to
+    manoeuvres, and the track's own acceleration can only make the estimate larger. Every method
+    gets this same noise instead of the AprilTag defaults (1 cm), which no GNSS log meets.
+    """
+
+    def sigma(values: NDArray) -> float:
+        second = values[2:] - 2.0 * values[1:-1] + values[:-2]
+        return float(1.4826 * np.median(np.abs(second)) / math.sqrt(6.0))
+
+    heading = np.unwrap(log.heading)
+    position = max(sigma(log.x), sigma(log.y), 1e-3)
+    return PoseNoise(
+        position_std=position,
+        z_std=max(sigma(log.z), 1e-3),
+        heading_std=max(sigma(heading), math.radians(0.1)),
+    )
+
+
 def score_log(
     log: PoseLog, methods, horizons, warmup_s: float, every_s: float = 0.0
 ) -> dict[str, dict[float, ErrorStats]]:
     """Each method on the pose log alone; plus ``curvitrack-crab`` (steady sideslip removed)."""
     results = {}
+    noise = MeasurementNoise(apriltag=estimate_pose_noise(log))
     for method in methods:
-        predictor = make_predictor(method, method_config(method, ("apriltag",)))
+        predictor = make_predictor(method, method_config(method, ("apriltag",), noise=noise))
         results[method] = evaluate(
             predictor, pose_measurements(log), log, horizons, warmup_s=warmup_s, every_s=every_s
         )
     slip = sideslip(log)
     if "curvitrack" in methods and slip.samples:
         corrected = with_heading_offset(log, slip.median_deg)
-        predictor = make_predictor("curvitrack", method_config("curvitrack", ("apriltag",)))
+        predictor = make_predictor(
+            "curvitrack", method_config("curvitrack", ("apriltag",), noise=noise)
+        )
         results["curvitrack-crab"] = evaluate(
             predictor,
             pose_measurements(corrected),
