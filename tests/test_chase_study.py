@@ -76,7 +76,7 @@ def test_turn_distances_keep_follow_ticks_above_the_rate_threshold_only():
 
 def _record(outcome, distances, time_to_land=None):
     return AttemptRecord(
-        "curvitrack", 0, 0, 10.0, 11.0, outcome, time_to_land, outcome == "success", 0, None,
+        "curvitrack", 0, 0, 10.0, 11.0, outcome, "", time_to_land, outcome == "success", 0, None,
         np.asarray(distances, dtype=float), 10, 0, 20.0, 1.0,
     )  # fmt: skip
 

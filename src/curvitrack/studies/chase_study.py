@@ -148,7 +148,8 @@ class AttemptRecord:
     Attributes:
         method, index, seed: the predictor, the attempt's index and its run seed.
         landing_time: the landing request [s]; started: when the first landing began [s] or None.
-        outcome: one of :data:`OUTCOMES` (module docstring).
+        outcome: one of :data:`OUTCOMES` (module docstring); reason: the mission's reason for
+            the first landing's end (e.g. why it aborted), "" if it did not end.
         time_to_land: first landing's start to touchdown [s] for a success, else None.
         landed_in_run: the run touched down successfully, retries included.
         retries: landings after the first one; contact_offset: touchdown offset [m] or None.
@@ -163,6 +164,7 @@ class AttemptRecord:
     landing_time: float
     started: float | None
     outcome: str
+    reason: str
     time_to_land: float | None
     landed_in_run: bool
     retries: int
@@ -211,6 +213,7 @@ def record(result: ChaseResult, index: int, landing_time: float, threshold: floa
         landing_time=landing_time,
         started=started,
         outcome=outcome,
+        reason=result.attempts[0].reason if result.attempts else "",
         time_to_land=time_to_land,
         landed_in_run=result.success,
         retries=max(0, len(result.attempts) - 1),
@@ -411,7 +414,7 @@ def _write_attempts_csv(path, result: ChaseStudyResult):
     import csv
 
     columns = (
-        "method", "index", "seed", "landing_time", "started", "outcome", "time_to_land",
+        "method", "index", "seed", "landing_time", "started", "outcome", "reason", "time_to_land",
         "landed_in_run", "retries", "contact_offset", "turn_samples", "failures", "simulated",
     )  # fmt: skip
     with open(path, "w", newline="") as handle:
