@@ -10,10 +10,14 @@ Problem (paper eq. 8-10), for the state x_0 (12,) and the reference rows r_1 .. 
     |v_m| <= speed + s_v,  |a_m| <= acceleration + s_a  (per axis, every predicted step)
 
 The dynamics, S and T are block diagonal per axis (x, y, z, heading), so the problem splits into
-four QPs of Mc + 2 variables (Mc jerks and the two slacks s_v, s_a >= 0, penalised by an exact L1
-plus a small L2 weight). Their Hessians are built once; per solve only the linear terms and bounds
-change, and the z-axis Hessian while J2 is on. f is evaluated on the heights above the deck of a
-rollout of the previous solution's inputs from the current state, so every solve stays a QP.
+four QPs of Mc jerks (``MPCConfig.split_axes``, the default), or is solved as the condensed QP of
+4 Mc jerks: the same four axis QPs stacked block-diagonally (:class:`BlockDiagonal`). An axis
+group whose hard QP is infeasible is re-solved with the two slacks s_v, s_a >= 0 per axis,
+penalised by an exact L1 plus a small L2 weight. The Hessians are built once; per solve only the
+linear terms and bounds change, and the z-axis Hessian while J2 is on. f is evaluated on the
+heights above the deck of a rollout of the previous solution's inputs from the current state, so
+every solve stays a QP; while f is negligible at every step (``landing_weight_floor``) J2 is left
+out, and an unchanged f keeps the z Hessian already in the solver.
 
 Heading references are unwrapped along the horizon, starting next to the current heading, so a
 reference across +-pi turns the short way. ``u_{-1}`` is the first input of the previous solution.
@@ -32,6 +36,7 @@ from curvitrack.control.landing_cost import landing_cost, landing_weight
 from curvitrack.control.mpc_config import MPCConfig
 from curvitrack.control.qp_solvers import (
     OPTIMAL,
+    BlockDiagonal,
     DaqpBackend,
     OsqpBackend,
     QPBackend,
@@ -56,6 +61,22 @@ _HEADING = POSITION[AXES.index("heading")]
 _N_SLACK = 2  # one slack for the speed bound, one for the acceleration bound, per axis
 #: Status when a solution exists only with relaxed (violated) velocity/acceleration bounds.
 RELAXED = "relaxed"
+
+
+@dataclass
+class _AxisGroup:
+    """Axes solved as one QP (one axis, or all four: the condensed QP) by a hard and a soft
+    backend; the stacked constant rows, and the stacked Hessian currently in the hard backend."""
+
+    axes: tuple[int, ...]
+    name: str
+    hard_stack: BlockDiagonal
+    soft_stack: BlockDiagonal
+    hard_rows: NDArray[np.float64]
+    soft_rows: NDArray[np.float64]
+    hessian: NDArray[np.float64] | None = None
+    hard: QPBackend | None = None
+    soft: QPBackend | None = None
 
 
 @dataclass(frozen=True)
@@ -227,38 +248,49 @@ class LandingMPC:
             self._soft_rows[block * mp : (block + 1) * mp, mc + slack] = -1.0
         self._soft_penalty_hessian = np.eye(_N_SLACK) * soft.quadratic_weight
         self._soft_penalty_linear = np.full(_N_SLACK, soft.linear_weight)
-        self._backends: list[QPBackend] = []
-        self._soft_backends: list[QPBackend] = []
+        split = [(axis,) for axis in range(N_AXES)]
+        self._groups = [
+            self._group(axes) for axes in (split if cfg.split_axes else [tuple(range(N_AXES))])
+        ]
         self.reset()
+
+    def _group(self, axes: tuple[int, ...]) -> _AxisGroup:
+        k, mp, mc = len(axes), self._mp, self._mc
+        hard_stack = BlockDiagonal([mc] * k, [2 * mp] * k)
+        soft_stack = BlockDiagonal([mc + _N_SLACK] * k, [4 * mp] * k)
+        names = ", ".join(AXES[axis] for axis in axes)
+        return _AxisGroup(
+            axes=axes,
+            name=f"axis {names}" if k == 1 else f"the condensed QP ({names})",
+            hard_stack=hard_stack,
+            soft_stack=soft_stack,
+            hard_rows=hard_stack.matrix([self._hard_rows] * k),
+            soft_rows=soft_stack.matrix([self._soft_rows] * k),
+        )
 
     # ----------------------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the previous solution: zero previous input, cold solvers."""
         self._previous_input = np.zeros(N_INPUTS)
         self._previous_inputs = np.zeros((self._mc, N_INPUTS))
-        self._z_hessian_modified = False
-        self._backends, self._soft_backends = [], []
-        zero_free = np.zeros(self._mp * AXIS_ORDER)
-        self._hard_bounds(np.zeros((N_AXES, self._mp * AXIS_ORDER)))
-        for axis in range(N_AXES):
-            hard = self._make_backend()
-            lower, upper = self._hard_lower[axis], self._hard_upper[axis]
-            hard.setup(
-                QPProblem(self._hessians[axis], np.zeros(self._mc), self._hard_rows, lower, upper)
-            )
-            self._backends.append(hard)
-            soft = self._make_backend()
-            lower, upper = self._soft_bounds(axis, zero_free)
-            soft.setup(
-                QPProblem(
-                    self._soft_hessian(self._hessians[axis]),
-                    self._soft_linear(np.zeros(self._mc)),
-                    self._soft_rows,
-                    lower,
-                    upper,
-                )
-            )
-            self._soft_backends.append(soft)
+        # 2 alpha_L f (Mp,) in the z Hessian the backends hold (zeros: J2 off), and that Hessian.
+        self._z_weights = np.zeros(self._mp)
+        self._z_hessian = self._hessians[_Z_AXIS]
+        zero_frees = np.zeros((N_AXES, self._mp * AXIS_ORDER))
+        self._hard_bounds(zero_frees)
+        for group in self._groups:
+            group.hessian = group.hard_stack.matrix([self._hessians[axis] for axis in group.axes])
+            group.hard, group.soft = self._make_backend(), self._make_backend()
+            group.hard.setup(self._hard_problem(group, np.zeros((N_AXES, self._mc))))
+            group.soft.setup(self._soft_problem(group, zero_frees, np.zeros((N_AXES, self._mc))))
+
+    def set_previous_solution(self, inputs: ArrayLike) -> None:
+        """Take ``inputs`` (Mc, 4) [m/s^3, rad/s^3] as the previous solution: the next ``solve``
+        starts the input-change cost from ``inputs[0]`` and freezes J2's f on their rollout.
+        Warm starts are kept. Lets another instance pose exactly the problem this one solves."""
+        inputs = _finite("inputs", inputs, (self._mc, N_INPUTS))
+        self._previous_input = inputs[0].copy()
+        self._previous_inputs = inputs.copy()
 
     @property
     def previous_input(self) -> NDArray[np.float64]:
@@ -376,6 +408,35 @@ class LandingMPC:
         np.subtract(-self._hard_limits, free_va, out=self._hard_lower[:, mc:])
         np.subtract(self._hard_limits, free_va, out=self._hard_upper[:, mc:])
 
+    def _axis_hessian(self, axis: int) -> NDArray[np.float64]:
+        """The J1 (+ J2 for z) Hessian of one axis as the hard backends currently hold it."""
+        return self._z_hessian if axis == _Z_AXIS else self._hessians[axis]
+
+    def _hard_problem(self, group: _AxisGroup, linear: NDArray[np.float64]) -> QPProblem:
+        """The group's hard QP: the axis QPs (jerk bounds, speed/acc rows) stacked."""
+        stack = group.hard_stack
+        return QPProblem(
+            group.hessian,
+            stack.vector([linear[axis] for axis in group.axes]),
+            group.hard_rows,
+            stack.bounds([self._hard_lower[axis] for axis in group.axes]),
+            stack.bounds([self._hard_upper[axis] for axis in group.axes]),
+        )
+
+    def _soft_problem(
+        self, group: _AxisGroup, frees: NDArray[np.float64], linear: NDArray[np.float64]
+    ) -> QPProblem:
+        """The group's soft QP: the axis QPs with their two slacks each, stacked."""
+        stack = group.soft_stack
+        bounds = [self._soft_bounds(axis, frees[axis]) for axis in group.axes]
+        return QPProblem(
+            stack.matrix([self._soft_hessian(self._axis_hessian(axis)) for axis in group.axes]),
+            stack.vector([self._soft_linear(linear[axis]) for axis in group.axes]),
+            group.soft_rows,
+            stack.bounds([lower for lower, _ in bounds]),
+            stack.bounds([upper for _, upper in bounds]),
+        )
+
     def _soft_bounds(
         self, axis: int, free: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -419,33 +480,38 @@ class LandingMPC:
         deck: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
         previous_input: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64] | None, str]:
-        """Solve the four axis QPs: the hard one, and the soft one where the hard is infeasible."""
+        """Solve each axis group's QP: the hard one, and the soft one where the hard is
+        infeasible."""
         mc = self._mc
         residual = frees - reference.ravel()[self._to_axes].reshape(N_AXES, -1)
         linear = self._linear
         linear[:] = np.matmul(self._gradients, residual[:, :, None])[:, :, 0]
         linear[:, 0] -= 2.0 * self._changes * previous_input
         self._hard_bounds(frees)
+        z_changed = self._landing_terms(frees[_Z_AXIS], deck)
         inputs = np.empty((mc, N_INPUTS))
         status = OPTIMAL
-        for axis, backend in enumerate(self._backends):
-            hessian = None
-            if axis == _Z_AXIS and (deck is not None or self._z_hessian_modified):
-                hessian = self._landing_terms(frees[axis], deck)
-            backend.update(linear[axis], self._hard_lower[axis], self._hard_upper[axis], hessian)
-            solution = backend.solve()
-            if solution.infeasible:
-                soft = self._soft_backends[axis]
-                lower, upper = self._soft_bounds(axis, frees[axis])
-                full_hessian = self._hessians[axis] if hessian is None else hessian
-                soft.update(
-                    self._soft_linear(linear[axis]), lower, upper, self._soft_hessian(full_hessian)
+        for group in self._groups:
+            update_hessian = z_changed and _Z_AXIS in group.axes
+            if update_hessian:
+                group.hessian = group.hard_stack.matrix(
+                    [self._axis_hessian(axis) for axis in group.axes]
                 )
-                solution = soft.solve()
+            hard = self._hard_problem(group, linear)
+            group.hard.update(
+                hard.f, hard.lower, hard.upper, group.hessian if update_hessian else None
+            )
+            solution = group.hard.solve()
+            if solution.infeasible:
+                soft = self._soft_problem(group, frees, linear)
+                group.soft.update(soft.f, soft.lower, soft.upper, soft.H)
+                solution = group.soft.solve()
                 status = RELAXED
             if solution.status != OPTIMAL:
-                return None, f"{solution.status} on axis {AXES[axis]}"
-            inputs[:, axis] = solution.x[:mc]
+                return None, f"{solution.status} on {group.name}"
+            stride = solution.x.size // len(group.axes)  # Mc, or Mc + 2 with the slacks
+            parts = solution.x.reshape(len(group.axes), stride)
+            inputs[:, list(group.axes)] = parts[:, :mc].T
         if not np.isfinite(inputs).all():
             return None, "non-finite solver output"
         return inputs, status
@@ -454,21 +520,33 @@ class LandingMPC:
         self,
         free: NDArray[np.float64],
         deck: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
-    ) -> NDArray[np.float64]:
-        """z-axis Hessian with J2 (weights frozen at the heights of the previous solution's inputs,
-        rolled out from this state); adds J2's gradient to the z row of the linear terms. With
-        ``deck`` None, the plain J1 Hessian (J2 just switched off)."""
-        if deck is None:
-            self._z_hessian_modified = False
-            return self._hessians[_Z_AXIS]
-        deck_z, deck_vz = deck
-        free_p, free_v = free[0::AXIS_ORDER], free[1::AXIS_ORDER]
-        heights = free_p + self._gamma_p @ self._previous_inputs[:, _Z_AXIS] - deck_z
-        w = 2.0 * self.config.landing.alpha_l * landing_weight(heights, self.config.landing)
-        weighted = self._gamma_v.T * w
-        self._linear[_Z_AXIS] += weighted @ (free_v - deck_vz)
-        self._z_hessian_modified = True
-        return self._hessians[_Z_AXIS] + weighted @ self._gamma_v
+    ) -> bool:
+        """Add J2 (paper eq. 9) to the z-axis QP; True when the z Hessian changed.
+
+        J2 = sum_m alpha_L f(h_m) (vz_deck_m - vz_m)^2 with vz = free_v + G_v U and f frozen at
+        the heights h of the previous solution's inputs rolled out from this state, so
+        H_z = H_z,J1 + 2 G_v' diag(alpha_L f) G_v and
+        f_z += 2 G_v' diag(alpha_L f) (free_v - vz_deck)  [G_v: velocity rows of the prediction].
+        f is taken as 0 (J2 off) while it is below ``landing_weight_floor`` at every step; the
+        Hessian is rebuilt only when 2 alpha_L f differs from the one the backends hold."""
+        w = np.zeros(self._mp)
+        if deck is not None:
+            deck_z, deck_vz = deck
+            free_p, free_v = free[0::AXIS_ORDER], free[1::AXIS_ORDER]
+            heights = free_p + self._gamma_p @ self._previous_inputs[:, _Z_AXIS] - deck_z
+            f = landing_weight(heights, self.config.landing)
+            if f.max() >= self.config.landing_weight_floor:
+                w = 2.0 * self.config.landing.alpha_l * f
+                self._linear[_Z_AXIS] += (self._gamma_v.T * w) @ (free_v - deck_vz)
+        if np.array_equal(w, self._z_weights):
+            return False
+        self._z_weights = w
+        self._z_hessian = (
+            self._hessians[_Z_AXIS] + (self._gamma_v.T * w) @ self._gamma_v
+            if w.any()
+            else self._hessians[_Z_AXIS]
+        )
+        return True
 
     def _predict(
         self, frees: NDArray[np.float64], inputs: NDArray[np.float64]

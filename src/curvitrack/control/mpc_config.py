@@ -94,12 +94,25 @@ class MPCConfig(Config):
         description="predicted step whose velocity / heading rate is the inner-loop command "
         "(5 x 0.01 s = one 20 Hz control period: the velocity to reach by the next solve)",
     )
+    landing_weight_floor: float = Field(
+        1e-4,
+        ge=0.0,
+        le=1.0,
+        description="J2 is left out of the QP while the sigmoid f is below this at every "
+        "predicted step (far above the deck, after touchdown): alpha_L f < 0.12 s^2/m^2 against "
+        "S's vertical velocity weight 20; saves the z Hessian update. 0: never left out",
+    )
     solver: Literal["daqp", "osqp"] = Field("daqp", description="QP backend")
+    split_axes: bool = Field(
+        True,
+        description="solve the four axis QPs (Mc jerks each) separately; False: the condensed "
+        "QP (4 Mc jerks: the axis QPs stacked block-diagonally) as one problem",
+    )
     solver_time_limit_s: float = Field(
-        0.02, gt=0.0, description="per-axis QP time limit [s] (20 Hz loop: 50 ms)"
+        0.02, gt=0.0, description="time limit per QP solve [s] (20 Hz loop: 50 ms)"
     )
     daqp_primal_tol: float = Field(1e-9, gt=0.0, description="DAQP primal feasibility tolerance")
-    daqp_iter_limit: int = Field(1000, ge=1, description="DAQP iteration limit per axis")
+    daqp_iter_limit: int = Field(1000, ge=1, description="DAQP iteration limit per QP solve")
     osqp_eps: float | None = Field(
         None, gt=0.0, description="OSQP eps_abs = eps_rel; None: OSQP defaults"
     )

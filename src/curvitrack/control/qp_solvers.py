@@ -8,10 +8,13 @@ Problem form (DAQP's)::
 A backend is set up once with the full problem; per solve only ``f``, the bounds and
 (optionally) ``H`` change, and the backend warm-starts from its previous solution / active set.
 Backends keep their own copies of the data (DAQP's workspace points into the arrays it is given).
+:class:`BlockDiagonal` stacks independent problems of this form into one (the condensed MPC QP
+from its per-axis QPs).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -20,6 +23,7 @@ import numpy as np
 import osqp
 from numpy.typing import NDArray
 from scipy import sparse
+from scipy.linalg import block_diag
 
 #: Status of a successful solve; anything else says why the solve failed.
 OPTIMAL = "optimal"
@@ -57,6 +61,51 @@ class QPSolution:
     status: str
     iterations: int
     infeasible: bool = False
+
+
+class BlockDiagonal:
+    """Stacks k independent problems (n_i variables, m_i rows each) into one of sum n_i variables::
+
+        x = [x_1; ...; x_k],  H = diag(H_1, ..., H_k),  f = [f_1; ...; f_k],
+        A = diag(A_1, ..., A_k),
+        bounds = [x_1 .. x_k bounds; A_1 .. A_k row bounds]   (the order of :class:`QPProblem`)
+
+    The stacked problem's solution is the concatenation of the blocks' solutions. With one block
+    every method returns the block's own data unchanged.
+    """
+
+    def __init__(self, n_vars: Sequence[int], n_rows: Sequence[int]) -> None:
+        self._single = len(n_vars) == 1
+        # Position, in the per-block concatenation of [x_i bounds; row_i bounds], of every entry
+        # of the stacked bounds.
+        starts = np.concatenate(([0], np.cumsum(np.add(n_vars, n_rows))[:-1]))
+        x_part = [start + np.arange(n) for start, n in zip(starts, n_vars, strict=True)]
+        rows_part = [
+            start + n + np.arange(m) for start, n, m in zip(starts, n_vars, n_rows, strict=True)
+        ]
+        self._order = np.concatenate(x_part + rows_part)
+
+    def problem(self, problems: Sequence[QPProblem]) -> QPProblem:
+        """The stacked problem of the blocks' problems (in block order)."""
+        return QPProblem(
+            H=self.matrix([p.H for p in problems]),
+            f=self.vector([p.f for p in problems]),
+            A=self.matrix([p.A for p in problems]),
+            lower=self.bounds([p.lower for p in problems]),
+            upper=self.bounds([p.upper for p in problems]),
+        )
+
+    def matrix(self, blocks: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+        """diag(blocks), dense."""
+        return blocks[0] if self._single else block_diag(*blocks)
+
+    def vector(self, parts: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+        """[part_1; ...; part_k] (linear terms)."""
+        return parts[0] if self._single else np.concatenate(parts)
+
+    def bounds(self, parts: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+        """Stacked bounds from the blocks' bounds ([x_i bounds; row_i bounds] each)."""
+        return parts[0] if self._single else np.concatenate(parts)[self._order]
 
 
 class QPBackend(Protocol):
@@ -118,7 +167,12 @@ class DaqpBackend:
 
 
 class OsqpBackend:
-    """OSQP (ADMM) on the same problem, warm-started; ``eps`` None keeps OSQP's defaults."""
+    """OSQP (ADMM) on the same problem, warm-started; ``eps`` None keeps OSQP's defaults.
+
+    The sparsity pattern of H is fixed at setup: the nonzeros of the setup H's upper triangle
+    (e.g. the dense diagonal blocks of a :class:`BlockDiagonal` problem). An updated H must be
+    zero outside it (checked: ValueError otherwise).
+    """
 
     def __init__(self, eps: float | None, time_limit_s: float) -> None:
         self._settings: dict[str, float | bool] = {"verbose": False, "time_limit": time_limit_s}
@@ -129,9 +183,16 @@ class OsqpBackend:
 
     def setup(self, problem: QPProblem) -> None:
         self._n = problem.H.shape[0]
+        upper = np.triu(problem.H)
+        # Column-major order of the pattern, as csc_matrix stores its data.
+        cols, rows = np.nonzero(upper.T)
+        self._pattern = (rows, cols)
+        outside = np.triu(np.ones_like(upper, dtype=bool))
+        outside[rows, cols] = False
+        self._outside = np.flatnonzero(outside)
         stacked = sparse.csc_matrix(np.vstack([np.eye(self._n), problem.A]))
         self._solver.setup(
-            P=self._upper_triangle(problem.H),
+            P=sparse.csc_matrix((upper[rows, cols], (rows, cols)), shape=upper.shape),
             q=problem.f,
             A=stacked,
             l=problem.lower,
@@ -143,7 +204,9 @@ class OsqpBackend:
         if H is None:
             self._solver.update(q=f, l=lower, u=upper)
         else:
-            self._solver.update(q=f, l=lower, u=upper, Px=self._upper_triangle(H).data)
+            if np.any(H.ravel()[self._outside]):
+                raise ValueError("H has nonzeros outside the sparsity pattern set up for OSQP")
+            self._solver.update(q=f, l=lower, u=upper, Px=H[self._pattern])
 
     def solve(self) -> QPSolution:
         result = self._solver.solve(raise_error=False)
@@ -159,9 +222,3 @@ class OsqpBackend:
         return QPSolution(
             x=x, status=status, iterations=int(result.info.iter), infeasible=infeasible
         )
-
-    @staticmethod
-    def _upper_triangle(H: NDArray[np.float64]) -> sparse.csc_matrix:
-        # Keep explicit zeros in the dense triangle so that the sparsity pattern never changes.
-        rows, cols = np.triu_indices(H.shape[0])
-        return sparse.csc_matrix((H[rows, cols], (rows, cols)), shape=H.shape)
