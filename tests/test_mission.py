@@ -31,6 +31,7 @@ VEHICLE = VehicleLimits(
     max_horizontal_speed=8.0,
     max_horizontal_acceleration=4.0,
     max_vertical_speed=4.0,
+    max_vertical_acceleration=2.0,
     camera_fov_x_deg=69.0,
     camera_fov_y_deg=42.0,
     camera_range=10.0,
@@ -196,14 +197,22 @@ def test_gate_refuses_a_large_offset_and_opens_when_small():
         return state_of
 
     outputs = fly(mission, deck, 1.25, 6.0, offset_tracker(0.5))
-    assert outputs[-1][1].mode is Mode.LANDING and outputs[-1][1].phase is LandingPhase.HOLD
+    last = outputs[-1][1]
+    assert last.mode is Mode.LANDING and last.phase is not LandingPhase.FINAL
     assert "gate_open" not in [e.kind for e in mission.events]
+    # 0.5 m off lies outside the footprint at the gate height (half width 0.42 m at 1.1 m):
+    # the waiting height rises until the deck centre is view_margin inside the footprint
+    cfg = mission.config
+    wait = last.reference[0, Z] - last.deck_z[0]
+    expected = (0.5 + cfg.view_margin) / math.tan(math.radians(21.0)) - VEHICLE.camera_height
+    assert wait == pytest.approx(expected, abs=0.06)
     t = outputs[-1][0] + TICK
     state = offset_tracker(0.5)(t, None)
     assert "offset" in mission.gate_refusal(
         t, state, deck.forecast(t), 0.0, mission._estimate(t, state, deck.forecast(t), None)
     )
-    outputs = fly(mission, deck, t, t + 0.2, offset_tracker(0.1))
+    # back over the deck, the waiting height comes down to the gate and the gate opens
+    outputs = fly(mission, deck, t, t + 2.0, offset_tracker(0.1))
     assert "gate_open" in [e.kind for e in mission.events]
 
 
@@ -255,6 +264,34 @@ def test_final_descent_aborts_when_the_deck_slips_away():
     assert outputs[-1][1].mode is Mode.ABORT
     assert mission2.attempts[0].outcome == "abort"
     assert outputs[-1][1].deck_z is None  # J2 off while climbing away
+
+
+def test_final_descent_below_the_commit_height_never_aborts():
+    """Below final_commit_height the UAV could not stop above the deck: marker loss there does
+    not abort (it would sink past the deck edge); above it, it does."""
+    mission, deck = new_mission(), StraightDeck()
+    mission.start_landing()
+    outputs = fly(mission, deck, 0.0, 12.0, perfect_tracker)
+    gate_t = next(e.t for e in mission.events if e.kind == "gate_open")
+    commit = mission.config.final_commit_height
+    below = next(
+        t for t, out in outputs if t > gate_t and out.reference[0, Z] - out.deck_z[0] < commit
+    )
+    # the same flight, with the marker unseen from just below the commit height on
+    mission2 = new_mission()
+    mission2.start_landing()
+    fly(mission2, deck, 0.0, 12.0, perfect_tracker, lambda t: min(t, below))
+    assert [a.outcome for a in mission2.attempts] == ["touchdown"]
+    # unseen from the gate on (well above the commit height): aborted
+    mission3 = new_mission()
+    mission3.start_landing()
+    fly(mission3, deck, 0.0, 12.0, perfect_tracker, lambda t: min(t, gate_t))
+    assert mission3.attempts[0].outcome == "abort"
+
+
+def test_commit_height_must_allow_stopping():
+    with pytest.raises(InputError, match="final_commit_height"):
+        LandingMission(MissionConfig(final_commit_height=0.1), VEHICLE, DT_P, STEPS)
 
 
 def test_rangefinder_disagreement_aborts_the_final_descent():

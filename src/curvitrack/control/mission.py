@@ -31,7 +31,12 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from curvitrack.control.mission_config import MissionConfig, VehicleLimits, check_feasible
+from curvitrack.control.mission_config import (
+    MissionConfig,
+    VehicleLimits,
+    check_feasible,
+    height_to_see,
+)
 from curvitrack.errors import InputError
 from curvitrack.geometry import angle_difference, unwrap_near
 
@@ -218,6 +223,7 @@ class LandingMission:
             0.0  # the landing / climb profile's current gear height above the deck [m]
         )
         self._last_deck: tuple[float, float, float] | None = None
+        self._wait_height = self.config.gate_height  # where descent and hold wait [m]
         self._brake_from: NDArray[np.float64] | None = None
         self._search_centre: tuple[float, float] | None = None
 
@@ -310,6 +316,7 @@ class LandingMission:
                 self.attempts.append(LandingAttempt(start=t))
                 self._log(t, "landing_started", f"attempt {len(self.attempts)}")
                 self._profile_h = min(estimate.height, c.follow_height)
+                self._wait_height = c.gate_height
                 self._enter(Mode.LANDING, t)
                 self.phase = LandingPhase.DESCENT
         elif self.mode is Mode.LANDING:
@@ -324,13 +331,26 @@ class LandingMission:
 
     def _landing(self, t, dt, state, forecast, age, estimate, rangefinder_height) -> None:
         c = self.config
+        committed = self.phase is LandingPhase.FINAL and estimate.height <= c.final_commit_height
+        if committed:
+            self._profile_h = max(-c.touchdown_press, self._profile_h - c.final_descent_speed * dt)
+            self._check_touchdown(t, estimate)
+            return
         if forecast is None or age > c.abort_timeout:
             self._abort(t, estimate, f"marker unseen for more than {c.abort_timeout} s")
             return
-        if self.phase is LandingPhase.DESCENT:
-            self._profile_h = max(c.gate_height, self._profile_h - c.descent_speed * dt)
-            if self._profile_h <= c.gate_height:
-                self.phase = LandingPhase.HOLD
+        if self.phase in (LandingPhase.DESCENT, LandingPhase.HOLD):
+            # wait no lower than the gate, and high enough to keep the deck in view at the
+            # current offset (a UAV lagging in a turn climbs instead of losing the marker)
+            target = min(c.follow_height, max(c.gate_height, self._view_height(estimate.offset)))
+            self._wait_height = target
+            if self._profile_h > target:
+                self._profile_h = max(target, self._profile_h - c.descent_speed * dt)
+            else:
+                self._profile_h = min(target, self._profile_h + c.climb_speed * dt)
+            self.phase = (
+                LandingPhase.HOLD if self._profile_h <= c.gate_height else LandingPhase.DESCENT
+            )
         if self.phase is LandingPhase.HOLD:
             reason = self.gate_refusal(t, state, forecast, age, estimate)
             if reason is None:
@@ -349,11 +369,24 @@ class LandingMission:
                 and abs(rangefinder_height - estimate.geometric_height) > c.rangefinder_tolerance
             ):
                 self._abort(t, estimate, "rangefinder does not see the deck")
-            elif estimate.height <= c.success_height and estimate.offset <= c.success_radius:
-                self._end_attempt(t, "touchdown", f"offset {estimate.offset:.2f} m")
-                self._landing_requested = False
-                self._log(t, "touchdown", f"offset {estimate.offset:.2f} m")
-                self._enter(Mode.TOUCHDOWN, t)
+            else:
+                self._check_touchdown(t, estimate)
+
+    def _view_height(self, offset: float) -> float:
+        """Gear height [m] above the deck that keeps the deck centre ``view_margin`` inside the
+        camera's narrow footprint at horizontal offset ``offset`` [m]."""
+        v = self.vehicle
+        narrow = min(v.camera_fov_x_deg, v.camera_fov_y_deg)
+        return height_to_see(offset, self.config.view_margin, narrow) - v.camera_height
+
+    def _check_touchdown(self, t: float, estimate: _Estimate) -> None:
+        """End the attempt as a touchdown when the gear is on the deck within the success radius."""
+        c = self.config
+        if estimate.height <= c.success_height and estimate.offset <= c.success_radius:
+            self._end_attempt(t, "touchdown", f"offset {estimate.offset:.2f} m")
+            self._landing_requested = False
+            self._log(t, "touchdown", f"offset {estimate.offset:.2f} m")
+            self._enter(Mode.TOUCHDOWN, t)
 
     def gate_refusal(
         self,
@@ -450,9 +483,14 @@ class LandingMission:
             # the approach speed is kept until contact (the world, not the profile, ends it)
             h = np.maximum(-c.touchdown_press, self._profile_h - c.final_descent_speed * tau)
             dh = np.full_like(tau, -c.final_descent_speed)
-        else:
-            h = np.maximum(c.gate_height, self._profile_h - c.descent_speed * tau)
-            dh = np.where(h > c.gate_height, -c.descent_speed, 0.0)
+        else:  # descent or hold: the profile moves towards the waiting height and stays there
+            target = self._wait_height
+            if self._profile_h > target:
+                h = np.maximum(target, self._profile_h - c.descent_speed * tau)
+                dh = np.where(h > target, -c.descent_speed, 0.0)
+            else:
+                h = np.minimum(target, self._profile_h + c.climb_speed * tau)
+                dh = np.where(h < target, c.climb_speed, 0.0)
         return self._track(forecast, state, h, dh), forecast.z + c.gear_height, forecast.vz + dh
 
     def _track(self, forecast: DeckForecast, state, h, dh) -> NDArray[np.float64]:

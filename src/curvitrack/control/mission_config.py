@@ -151,6 +151,22 @@ class MissionConfig(Config):
         "the gear "
         "makes firm contact [m] (chosen here)",
     )
+    final_commit_height: float = Field(
+        0.3,
+        gt=0.0,
+        description="below this gear height above the deck the final descent is committed: marker "
+        "loss and the offset check no longer abort it [m]. Below it the UAV cannot stop above the "
+        "deck any more (stopping from final_descent_speed takes v^2 / (2 a_z) = 0.25 m at 1 m/s "
+        "and the MRS 'fast' 2 m/s^2, plus the inner loop's lag), and the marker leaves the image "
+        "of a camera this close to it; an abort there would sink past the deck edge (chosen here)",
+    )
+    view_margin: float = Field(
+        0.3,
+        ge=0.0,
+        description="while waiting for the gate (descent and hold) the UAV stays high enough that "
+        "the deck centre lies this far inside the camera's narrow footprint half width at the "
+        "current offset, climbing above the gate height when it lags in a turn [m] (chosen here)",
+    )
     gate_offset: float = Field(
         0.3,
         gt=0.0,
@@ -255,6 +271,9 @@ class VehicleLimits(Config):
         gt=0.0, description="horizontal acceleration bound [m/s^2]"
     )
     max_vertical_speed: float = Field(gt=0.0, description="vertical speed bound [m/s]")
+    max_vertical_acceleration: float = Field(
+        gt=0.0, description="vertical acceleration bound [m/s^2]"
+    )
     camera_fov_x_deg: float = Field(
         gt=0.0, lt=180.0, description="camera field of view, wide side [deg]"
     )
@@ -272,6 +291,12 @@ class VehicleLimits(Config):
 def footprint_half_width(height: float, fov_deg: float) -> float:
     """Half width [m] of a downward camera's ground footprint at ``height`` [m] for a FOV [deg]."""
     return height * math.tan(math.radians(fov_deg) / 2.0)
+
+
+def height_to_see(offset: float, margin: float, fov_deg: float) -> float:
+    """Camera height [m] at which a point ``offset`` [m] off the camera's nadir lies ``margin`` [m]
+    inside the footprint half width of a FOV [deg] (inverse of :func:`footprint_half_width`)."""
+    return (offset + margin) / math.tan(math.radians(fov_deg) / 2.0)
 
 
 def check_feasible(mission: MissionConfig, vehicle: VehicleLimits) -> None:
@@ -304,6 +329,19 @@ def check_feasible(mission: MissionConfig, vehicle: VehicleLimits) -> None:
                 f"{name}: the camera ({distance:.2f} m above the deck) cannot see the marker "
                 f"beyond its range {vehicle.camera_range} m"
             )
+    stopping = mission.final_descent_speed**2 / (2.0 * vehicle.max_vertical_acceleration)
+    if mission.final_commit_height < stopping:
+        problems.append(
+            f"final_commit_height: {mission.final_commit_height} m is below the "
+            f"{stopping:.2f} m the vehicle needs to stop from final_descent_speed "
+            f"{mission.final_descent_speed} m/s at {vehicle.max_vertical_acceleration} m/s^2: an "
+            "abort there would sink past the deck"
+        )
+    if mission.final_commit_height >= mission.gate_height:
+        problems.append(
+            f"final_commit_height: {mission.final_commit_height} m must be below gate_height "
+            f"{mission.gate_height} m"
+        )
     narrow = min(vehicle.camera_fov_x_deg, vehicle.camera_fov_y_deg)
     half = footprint_half_width(mission.gate_height + vehicle.camera_height, narrow)
     if mission.gate_offset > half:

@@ -275,6 +275,7 @@ def vehicle_limits(config: ChaseConfig) -> VehicleLimits:
         max_horizontal_speed=limits.horizontal.speed,
         max_horizontal_acceleration=limits.horizontal.acceleration,
         max_vertical_speed=limits.vertical.speed,
+        max_vertical_acceleration=limits.vertical.acceleration,
         camera_fov_x_deg=camera.fov_wide_deg,
         camera_fov_y_deg=camera.fov_narrow_deg,
         camera_range=camera.max_range,
