@@ -73,4 +73,3 @@ def test_the_baselines_can_fuse_four_sensors_and_curvitrack_refuses_gnss():
     assert r.distance[r.t > 3.0].max() < 0.5  # it follows on the fused estimate
     with pytest.raises(InputError, match="CurviTrack uses pose sensors only"):
         run_chase(four, "curvitrack", seed=2)
-

@@ -100,7 +100,8 @@ def test_same_seed_same_run_different_seed_different_waves():
 
 def test_hull_side_slips_outward_in_the_corners():
     """Rigid-body Coriolis: in the triangle's left (CCW) corners (heading rate above half of U / R)
-    the hull slides to the right, v < 0; the sway lags the turn entry by its time constant m / Yv."""
+    the hull slides to the right, v < 0; the sway lags the turn entry by its time constant
+    m / Yv."""
     run = simulate_vessel("triangle", "wamv-gazebo11", 1.5, 60.0, 0, "calm")
     corners = run.heading_rate > 0.5 * 1.5 / 10.0
     assert np.max(np.abs(run.sway)) > 0.1

@@ -296,3 +296,102 @@ def test_reference_from_prediction_fills_the_columns():
     np.testing.assert_allclose(reference[:, 10], 0.5, atol=1e-9)  # rate of the unwrapped heading
     with pytest.raises(ValueError, match="velocities"):
         reference_from_prediction(positions, velocities[:-1], headings, 2.0, dt)
+
+
+def landing_scenario(steps=8, landing_from=3):
+    """A short closed loop: the UAV 0.8 m above a heaving deck, J2 on from ``landing_from``."""
+    times = np.arange(1, MP + 1) * 0.01
+    for step in range(steps):
+        t = times + 0.05 * step
+        deck_z, deck_vz = 0.2 * np.sin(t), 0.2 * np.cos(t)
+        reference = np.zeros((MP, 12))
+        reference[:, 0], reference[:, 1], reference[:, 6] = 2.0 * t, 2.0, deck_z
+        deck = (deck_z, deck_vz) if step >= landing_from else (None, None)
+        yield reference, deck
+
+
+@pytest.mark.parametrize(
+    ("options", "atol", "steps"),
+    [
+        ({"solver": "daqp"}, 1e-6, 8),
+        ({"solver": "osqp", "osqp_eps": 1e-7, "solver_time_limit_s": 10.0}, 1e-3, 4),
+    ],
+)
+def test_condensed_qp_and_per_axis_split_give_the_same_solution(options, atol, steps):
+    split = LandingMPC(MPCConfig(constraints="medium", **options))
+    condensed = LandingMPC(MPCConfig(constraints="medium", split_axes=False, **options))
+    state = np.zeros(12)
+    state[1], state[6] = 3.5, 0.8  # close to the 4 m/s bound: speed rows become active
+    for reference, deck in landing_scenario(steps, landing_from=2):
+        ours, theirs = (
+            split.solve(state, reference, *deck),
+            condensed.solve(state, reference, *deck),
+        )
+        assert ours.status == theirs.status == "optimal"
+        np.testing.assert_allclose(theirs.inputs[0], ours.inputs[0], atol=atol)
+        condensed.set_previous_solution(ours.inputs)  # the same u_{-1} and J2 heights next step
+        state = ours.states[4]
+
+
+def test_condensed_qp_falls_back_to_the_soft_qp_like_the_split():
+    split, condensed = MPCS["fast"], LandingMPC(MPCConfig(constraints="fast", split_axes=False))
+    split.reset()
+    state = np.zeros(12)
+    state[1], state[2] = 10.0, 4.0  # above the 8 m/s bound and still accelerating
+    ours, theirs = (
+        split.solve(state, np.zeros((MP, 12))),
+        condensed.solve(state, np.zeros((MP, 12))),
+    )
+    assert ours.status == theirs.status == "relaxed"
+    np.testing.assert_allclose(theirs.inputs, ours.inputs, atol=1e-6)
+
+
+def count_hessian_updates(mpc: LandingMPC) -> list[bool]:
+    """Record, per solve, whether the z-axis backend was given a new Hessian."""
+    backend = mpc._groups[2].hard
+    updates = []
+    original = backend.update
+
+    def update(f, lower, upper, H=None):
+        updates.append(H is not None)
+        original(f, lower, upper, H)
+
+    backend.update = update
+    return updates
+
+
+def test_skipped_z_hessian_updates_solve_the_same_problem():
+    mpc = LandingMPC(MPCConfig(constraints="fast"))
+    updates = count_hessian_updates(mpc)
+    state = np.zeros(12)
+    state[6] = 0.6  # in J2's waiting region
+    reference, deck = next(landing_scenario(steps=1, landing_from=0))
+    anchor = mpc.solve(state, reference, *deck).inputs
+    for _ in range(2):  # the same problem twice: the same f, so the second keeps the Hessian
+        mpc.set_previous_solution(anchor)
+        repeated = mpc.solve(state, reference, *deck)
+    fresh = LandingMPC(MPCConfig(constraints="fast"))
+    fresh.set_previous_solution(anchor)
+    np.testing.assert_allclose(
+        repeated.inputs, fresh.solve(state, reference, *deck).inputs, atol=1e-9
+    )
+    # Far above the deck f < landing_weight_floor everywhere: J2 is left out, the J1 Hessian is
+    # restored once and then kept.
+    high = state.copy()
+    high[6] = 30.0
+    first_far = mpc.solve(high, reference, *deck)
+    far = mpc.solve(high, reference, *deck)
+    without_j2 = LandingMPC(MPCConfig(constraints="fast"))
+    without_j2.set_previous_solution(first_far.inputs)
+    np.testing.assert_allclose(far.inputs, without_j2.solve(high, reference).inputs, atol=1e-9)
+    assert updates == [True, True, False, True, False]
+
+
+def test_benchmark_runs_every_solver_on_the_same_problems():
+    from curvitrack.benchmarks.mpc import MPCBenchmarkConfig, run
+
+    stats = run(MPCBenchmarkConfig(steps=4, landing_fraction=0.5))
+    for key in ("median_ms", "p95_ms", "p99_ms", "max_ms", "max_violation", "osqp_median_ms"):
+        assert stats[key] >= 0.0
+    assert stats["osqp_split_median_ms"] > 0.0 and stats["daqp_condensed_median_ms"] > 0.0
+    assert stats["daqp_condensed_max_first_jerk_gap"] < 1e-6

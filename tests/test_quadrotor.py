@@ -45,6 +45,7 @@ def fly(sim: UAVSimulator, duration: float, reference, record=None):
 
 # -- plant ------------------------------------------------------------------------------------
 
+
 def test_free_fall_and_motor_lag():
     config = QuadrotorConfig(drag_xy=0.0, drag_z=0.0, min_motor_thrust=0.0)
     quad = Quadrotor(config, position=(0, 0, 10))
@@ -112,6 +113,7 @@ def test_rest_on_surface_moves_with_it():
 
 # -- closed inner loop ------------------------------------------------------------------------
 
+
 def test_hover_holds_position_at_hover_thrust():
     config = UAVSimConfig()
     sim = UAVSimulator(config, initial_position=(1.0, -2.0, 5.0), initial_heading=0.7)
@@ -141,9 +143,16 @@ def test_velocity_step_respects_the_constraint_set():
 
     def record(s):
         ref = s.reference
-        return [s.time, s.state.velocity[0], math.hypot(*s.state.acceleration[:2]),
-                s.state.position[2], ref.velocity[0], math.hypot(*ref.acceleration[:2]),
-                math.hypot(*ref.jerk[:2]), abs(s.state.velocity[1])]
+        return [
+            s.time,
+            s.state.velocity[0],
+            math.hypot(*s.state.acceleration[:2]),
+            s.state.position[2],
+            ref.velocity[0],
+            math.hypot(*ref.acceleration[:2]),
+            math.hypot(*ref.jerk[:2]),
+            abs(s.state.velocity[1]),
+        ]
 
     rows = fly(sim, 6.0, lambda t: ((1.0, 0.0, 0.0), 0.0), record)
     t, vx, acc, z, ref_v, ref_acc, ref_jerk, vy = rows.T
@@ -176,9 +185,13 @@ def test_circle_is_tracked_with_bounded_error():
 
     def record(s):
         p = s.state.position
-        return [math.hypot(p[0], p[1]) - radius, np.linalg.norm(s.reference.position - p),
-                p[2], float(angle_difference(s.state.heading, s.reference.heading)),
-                *s.mpc_state()[[2, 5]].tolist()]
+        return [
+            math.hypot(p[0], p[1]) - radius,
+            np.linalg.norm(s.reference.position - p),
+            p[2],
+            float(angle_difference(s.state.heading, s.reference.heading)),
+            *s.mpc_state()[[2, 5]].tolist(),
+        ]
 
     rows = fly(sim, 2 * math.pi / omega, reference, record)
     radial, to_reference, z, heading_error, ax, ay = rows.T
@@ -195,15 +208,20 @@ def test_circle_is_tracked_with_bounded_error():
 def test_heading_rate_reference_turns_the_yaw_across_pi():
     limits = constraint_set("fast")
     sim = UAVSimulator(UAVSimConfig(), limits, initial_position=(0, 0, 5), initial_heading=2.5)
-    rows = fly(sim, 3.0, lambda t: ((0.0, 0.0, 0.0), 1.0),
-               lambda s: [s.state.heading, s.state.heading_rate, s.reference.heading_rate])
+    rows = fly(
+        sim,
+        3.0,
+        lambda t: ((0.0, 0.0, 0.0), 1.0),
+        lambda s: [s.state.heading, s.state.heading_rate, s.reference.heading_rate],
+    )
     heading, rate, ref_rate = rows.T
     assert ref_rate.max() <= 1.0 + 1e-9
     assert rate[-1] == pytest.approx(1.0, abs=0.05)
     assert np.all((heading >= -math.pi) & (heading < math.pi))
     # turned about 3 rad minus the ramp-up (1 rad/s at 2 rad/s^2: ~0.25 rad lost); wrapped past pi
     turned = float(np.sum(angle_difference(heading[1:], heading[:-1]))) + float(
-        angle_difference(heading[0], 2.5))
+        angle_difference(heading[0], 2.5)
+    )
     assert 2.6 < turned < 3.0
     assert heading[-1] < 0
     position = sim.state.position
@@ -220,8 +238,16 @@ def test_hover_after_reference_timeout():
     # until the timeout the held reference keeps the UAV going
     sim.advance(last + 0.5)
     assert sim.reference.velocity[0] == pytest.approx(2.0)
-    rows = fly(sim, 6.0, None, lambda s: [*s.state.position, s.state.velocity[0],
-                                          math.hypot(*s.reference.acceleration[:2])])
+    rows = fly(
+        sim,
+        6.0,
+        None,
+        lambda s: [
+            *s.state.position,
+            s.state.velocity[0],
+            math.hypot(*s.reference.acceleration[:2]),
+        ],
+    )
     assert rows[:, 4].max() <= limits.horizontal.acceleration + 1e-9  # stops within the set
     assert abs(rows[-1, 3]) < 0.01
     stop = sim.reference.position
@@ -247,8 +273,9 @@ def test_thrust_and_tilt_limits_hold():
         tilts.append(sim.quadrotor.state.tilt)
 
     sim.quadrotor.step = checked_step
-    rows = fly(sim, 6.0, lambda t: ((8.0, 0.0, 4.0 if t < 2 else 0.0), 1.0),
-               lambda s: s.state.position[2])
+    rows = fly(
+        sim, 6.0, lambda t: ((8.0, 0.0, 4.0 if t < 2 else 0.0), 1.0), lambda s: s.state.position[2]
+    )
     motors = np.array(motors)
     assert motors.min() >= quad.min_motor_thrust - 1e-9
     assert motors.max() <= quad.max_motor_thrust + 1e-9
@@ -327,13 +354,15 @@ def test_rangefinder_sees_deck_then_water():
     assert no_deck.range == pytest.approx(5.3)
     # rolled UAV: the beam is slanted, the range is longer by 1 / cos(roll)
     roll = math.radians(10.0)
-    slanted = finder.true_range((10.0, 0.0, 5.0), rotation_zyx(roll, 0.0, 0.0), 0.0, deck, None,
-                                DECK)
+    slanted = finder.true_range(
+        (10.0, 0.0, 5.0), rotation_zyx(roll, 0.0, 0.0), 0.0, deck, None, DECK
+    )
     assert slanted.surface == "deck" and slanted.range == pytest.approx(4.0 / math.cos(roll))
     # pitched deck (heave pitch 10 deg): the hit point is on the tilted plane
     pitch = math.radians(10.0)
-    tilted = finder.true_range((10.5, 0.0, 5.0), LEVEL, 0.0, deck,
-                               rotation_zyx(0.0, pitch, 0.0), DECK)
+    tilted = finder.true_range(
+        (10.5, 0.0, 5.0), LEVEL, 0.0, deck, rotation_zyx(0.0, pitch, 0.0), DECK
+    )
     assert tilted.range == pytest.approx(4.0 + 0.5 * math.tan(pitch), rel=1e-9)
 
 
@@ -357,8 +386,12 @@ def test_rangefinder_noise_statistics():
     config = RangefinderConfig()
     finder = Rangefinder(config, np.random.default_rng(7))
     n = 4000
-    readings = np.array([finder.measure((0.3, 0.0, 6.0), LEVEL, 0.0, (0, 0, 1.0), None, DECK).range
-                         for _ in range(n)])
+    readings = np.array(
+        [
+            finder.measure((0.3, 0.0, 6.0), LEVEL, 0.0, (0, 0, 1.0), None, DECK).range
+            for _ in range(n)
+        ]
+    )
     errors = readings - 5.0
     assert abs(errors.mean()) < 4 * config.noise_sigma / math.sqrt(n)
     assert errors.std() == pytest.approx(config.noise_sigma, rel=0.05)

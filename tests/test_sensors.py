@@ -158,6 +158,7 @@ def test_seeds_reproduce_and_sensors_do_not_disturb_each_other():
     again = simulate_sensors(truth, seed=11)
     other = simulate_sensors(truth, seed=12)
     alone = simulate_sensors(truth, names=("gnss",), seed=11)
+
     def values(log):
         return log.x if isinstance(log, PoseLog) else log["x" if log.kind == "gnss" else "roll"]
 

@@ -84,8 +84,11 @@ def test_switch_changes_nothing_without_added_mass():
     """VRX's WAM-V has zero added mass, so C_A = 0 and the switch is a no-op there."""
     params = vessel_preset("wamv")
     a = run(VesselModel(params), (150.0, 200.0), 60.0)
-    b = run(VesselModel(params.model_copy(update={"apply_added_mass_coriolis": False})),
-            (150.0, 200.0), 60.0)
+    b = run(
+        VesselModel(params.model_copy(update={"apply_added_mass_coriolis": False})),
+        (150.0, 200.0),
+        60.0,
+    )
     assert a == b
     assert a.sway < -0.01  # rigid-body Coriolis: outward slide in a left turn
 

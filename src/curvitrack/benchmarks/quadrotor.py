@@ -24,14 +24,30 @@ CIRCLE_SPEED = 2.0  # [m/s]
 @click.command("quadrotor")
 @click.option("--duration", type=float, default=60.0, show_default=True, help="Simulated time [s].")
 @click.option("--repeats", type=int, default=5, show_default=True, help="Timed runs.")
-@click.option("--reference-rate", type=float, default=20.0, show_default=True,
-              help="Rate of the velocity references [Hz] (the MPC's rate).")
-@click.option("--constraints", "constraint_name", default="fast", show_default=True,
-              help="MRS constraint set of the reference tracker.")
+@click.option(
+    "--reference-rate",
+    type=float,
+    default=20.0,
+    show_default=True,
+    help="Rate of the velocity references [Hz] (the MPC's rate).",
+)
+@click.option(
+    "--constraints",
+    "constraint_name",
+    default="fast",
+    show_default=True,
+    help="MRS constraint set of the reference tracker.",
+)
 @click.option("--plant-dt", type=float, default=None, help="Plant step [s] (default: config).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def quadrotor(duration: float, repeats: int, reference_rate: float, constraint_name: str,
-              plant_dt: float | None, as_json: bool) -> None:
+def quadrotor(
+    duration: float,
+    repeats: int,
+    reference_rate: float,
+    constraint_name: str,
+    plant_dt: float | None,
+    as_json: bool,
+) -> None:
     """Time the simulated quadrotor and its inner loop; print ms per simulated second."""
     import numpy as np
 
@@ -50,8 +66,11 @@ def quadrotor(duration: float, repeats: int, reference_rate: float, constraint_n
         limits = constraint_set(constraint_name)
     except ValueError as error:
         raise InputError(f"--constraints: {error}") from None
-    config = UAVSimConfig() if plant_dt is None else build_config(
-        UAVSimConfig, {"plant_dt": plant_dt}, source="--plant-dt")
+    config = (
+        UAVSimConfig()
+        if plant_dt is None
+        else build_config(UAVSimConfig, {"plant_dt": plant_dt}, source="--plant-dt")
+    )
     omega = CIRCLE_SPEED / CIRCLE_RADIUS
     period = 1.0 / reference_rate
     steps = max(1, round(duration / period))
@@ -60,8 +79,11 @@ def quadrotor(duration: float, repeats: int, reference_rate: float, constraint_n
         sim = UAVSimulator(config, limits, (CIRCLE_RADIUS, 0.0, 5.0), math.pi / 2)
         for k in range(steps):
             t = k * period
-            sim.command(t, (-CIRCLE_SPEED * math.sin(omega * t),
-                            CIRCLE_SPEED * math.cos(omega * t), 0.0), omega)
+            sim.command(
+                t,
+                (-CIRCLE_SPEED * math.sin(omega * t), CIRCLE_SPEED * math.cos(omega * t), 0.0),
+                omega,
+            )
             sim.advance(t + period)
             sim.mpc_state()
 
@@ -93,13 +115,19 @@ def quadrotor(duration: float, repeats: int, reference_rate: float, constraint_n
     if as_json:
         click.echo(json.dumps(result))
         return
-    click.echo(f"quadrotor: {simulated:.0f} s circle r {CIRCLE_RADIUS} m at {CIRCLE_SPEED} m/s, "
-               f"references at {reference_rate:g} Hz, '{constraint_name}' set, plant step "
-               f"{config.plant_dt * 1e3:g} ms, controller {config.controller.rate:g} Hz; "
-               f"{repeats} runs")
+    click.echo(
+        f"quadrotor: {simulated:.0f} s circle r {CIRCLE_RADIUS} m at {CIRCLE_SPEED} m/s, "
+        f"references at {reference_rate:g} Hz, '{constraint_name}' set, plant step "
+        f"{config.plant_dt * 1e3:g} ms, controller {config.controller.rate:g} Hz; "
+        f"{repeats} runs"
+    )
     click.echo(f"  plant + inner loop  median {timing.median:.3f} s  max {timing.max:.3f} s")
-    click.echo(f"  per simulated s     {ms_per_s:.2f} ms ({result['us_per_plant_step']:.1f} us "
-               f"per plant step)  real-time factor {result['real_time_factor']:.0f}")
-    click.echo(f"  share of the closed loop's budget ({CLOSED_LOOP_BUDGET_MS:.0f} ms per simulated "
-               f"s at real-time factor 20): {100 * result['share_of_closed_loop_budget']:.0f} %")
+    click.echo(
+        f"  per simulated s     {ms_per_s:.2f} ms ({result['us_per_plant_step']:.1f} us "
+        f"per plant step)  real-time factor {result['real_time_factor']:.0f}"
+    )
+    click.echo(
+        f"  share of the closed loop's budget ({CLOSED_LOOP_BUDGET_MS:.0f} ms per simulated "
+        f"s at real-time factor 20): {100 * result['share_of_closed_loop_budget']:.0f} %"
+    )
     click.echo(f"  rangefinder         {result['rangefinder_us_per_reading']:.1f} us per reading")

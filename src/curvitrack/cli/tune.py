@@ -66,8 +66,7 @@ def tune(methods: str, budget: int, duration: float, out: Path | None, as_json: 
             )
     if out is not None:
         lines = [
-            f"# curvitrack tune --budget {budget} --duration {duration:g}: "
-            f"cases {TUNING_CASES}"
+            f"# curvitrack tune --budget {budget} --duration {duration:g}: cases {TUNING_CASES}"
         ]
         for name, r in results.items():
             lines.append(f"\n[{name}]")

@@ -93,6 +93,9 @@ class MPCResult:
             from this state: the soft QP took the least violation); or ``"fallback: <why>"``
             (solver failure: braking towards hover).
         solve_time_s: wall time of the whole ``solve`` call [s].
+        qp_time_s: the part of it spent inside the QP solver (data update and solve) [s]; the
+            rest is validation, building the QP's vectors and the rollout, the same for every
+            solver.
         max_violation: largest violation of a speed / acceleration / jerk bound by the predicted
             states and inputs [SI units of the bound].
         previous_input: (4,) the u_{-1} this solution's input-change cost started from.
@@ -104,6 +107,7 @@ class MPCResult:
     heading_rate_command: float
     status: str
     solve_time_s: float
+    qp_time_s: float
     max_violation: float
     previous_input: NDArray[np.float64]
 
@@ -222,6 +226,7 @@ class LandingMPC:
             )
             self._gradients[axis] = 2.0 * self._gamma.T * w
         self._linear = np.empty((N_AXES, mc))
+        self._qp_time_s = 0.0  # time inside the QP backends during the current solve [s]
         # Hard QP: bounds on the jerks, then rows [G_v; G_a] U within +-limit - free response.
         self._hard_rows = np.vstack((self._gamma_v, prediction.gamma[:, 2, :]))
         self._hard_limits = np.concatenate(
@@ -335,6 +340,7 @@ class LandingMPC:
         previous_input = self._previous_input.copy()
         # Free responses of all axes, (N_AXES, 3 Mp) in (step, order) order.
         frees = (self._phi @ state.reshape(N_AXES, AXIS_ORDER).T).T
+        self._qp_time_s = 0.0
         try:
             inputs, status = self._solve_axes(frees, reference, deck, previous_input)
         except Exception as error:
@@ -356,6 +362,7 @@ class LandingMPC:
             heading_rate_command=float(look[VELOCITY[3]]),
             status=status,
             solve_time_s=time.perf_counter() - start,
+            qp_time_s=self._qp_time_s,
             max_violation=violation,
             previous_input=previous_input,
         )
@@ -498,14 +505,18 @@ class LandingMPC:
                     [self._axis_hessian(axis) for axis in group.axes]
                 )
             hard = self._hard_problem(group, linear)
+            qp_start = time.perf_counter()
             group.hard.update(
                 hard.f, hard.lower, hard.upper, group.hessian if update_hessian else None
             )
             solution = group.hard.solve()
+            self._qp_time_s += time.perf_counter() - qp_start
             if solution.infeasible:
                 soft = self._soft_problem(group, frees, linear)
+                qp_start = time.perf_counter()
                 group.soft.update(soft.f, soft.lower, soft.upper, soft.H)
                 solution = group.soft.solve()
+                self._qp_time_s += time.perf_counter() - qp_start
                 status = RELAXED
             if solution.status != OPTIMAL:
                 return None, f"{solution.status} on {group.name}"

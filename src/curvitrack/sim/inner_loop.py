@@ -62,8 +62,13 @@ def _clip(value: float, low: float, high: float) -> float:
 
 
 def shape_jerk(
-    velocity: Sequence[float], acceleration: Sequence[float], target: Sequence[float],
-    max_acceleration: float, max_jerk: float, gain: float, braking_jerk_fraction: float,
+    velocity: Sequence[float],
+    acceleration: Sequence[float],
+    target: Sequence[float],
+    max_acceleration: float,
+    max_jerk: float,
+    gain: float,
+    braking_jerk_fraction: float,
 ) -> list[float]:
     """Jerk that steers (velocity, acceleration) of an n-D reference to a velocity target.
 
@@ -102,8 +107,10 @@ class ReferenceTracker:
     def __init__(self, config: TrackerConfig, limits: ConstraintSet) -> None:
         self.config = config
         self.limits = limits
-        self._limits = tuple((axis.speed, axis.acceleration, axis.jerk)
-                             for axis in (limits.horizontal, limits.vertical, limits.heading))
+        self._limits = tuple(
+            (axis.speed, axis.acceleration, axis.jerk)
+            for axis in (limits.horizontal, limits.vertical, limits.heading)
+        )
         self._gain, self._braking = config.acceleration_gain, config.braking_jerk_fraction
         self._position = [0.0, 0.0, 0.0]
         self._velocity = [0.0, 0.0, 0.0]
@@ -143,15 +150,25 @@ class ReferenceTracker:
         v, a = self._velocity, self._acceleration
         jxy = shape_jerk(v[:2], a[:2], (tx, ty), h_acc, h_jerk, gain, braking)
         (jz,) = shape_jerk(v[2:], a[2:], (tz,), v_acc, v_jerk, gain, braking)
-        (jh,) = shape_jerk((self._heading_rate,), (self._heading_acceleration,), (rate_target,),
-                           r_acc, r_jerk, gain, braking)
+        (jh,) = shape_jerk(
+            (self._heading_rate,),
+            (self._heading_acceleration,),
+            (rate_target,),
+            r_acc,
+            r_jerk,
+            gain,
+            braking,
+        )
         jx, jy = jxy
         px, py, pz = self._position
         vx, vy, vz = v
         ax, ay, az = a
         dt2, dt3 = 0.5 * dt * dt, dt * dt * dt / 6.0
-        self._position = [px + dt * vx + dt2 * ax + dt3 * jx, py + dt * vy + dt2 * ay + dt3 * jy,
-                          pz + dt * vz + dt2 * az + dt3 * jz]
+        self._position = [
+            px + dt * vx + dt2 * ax + dt3 * jx,
+            py + dt * vy + dt2 * ay + dt3 * jy,
+            pz + dt * vz + dt2 * az + dt3 * jz,
+        ]
         vx, vy, vz = vx + dt * ax + dt2 * jx, vy + dt * ay + dt2 * jy, vz + dt * az + dt2 * jz
         speed = math.hypot(vx, vy)
         if speed > h_speed:
@@ -171,16 +188,25 @@ class ReferenceTracker:
 
     def flat(self) -> tuple[list[float], list[float], list[float], list[float], float, float]:
         """(position, velocity, acceleration, jerk, heading, heading rate) as floats."""
-        return (self._position, self._velocity, self._acceleration, self._jerk, self._heading,
-                self._heading_rate)
+        return (
+            self._position,
+            self._velocity,
+            self._acceleration,
+            self._jerk,
+            self._heading,
+            self._heading_rate,
+        )
 
     @property
     def reference(self) -> FullStateReference:
         """The current full-state reference chi as arrays."""
         return FullStateReference(
-            position=np.array(self._position), velocity=np.array(self._velocity),
-            acceleration=np.array(self._acceleration), jerk=np.array(self._jerk),
-            heading=self._heading, heading_rate=self._heading_rate,
+            position=np.array(self._position),
+            velocity=np.array(self._velocity),
+            acceleration=np.array(self._acceleration),
+            jerk=np.array(self._jerk),
+            heading=self._heading,
+            heading_rate=self._heading_rate,
             heading_acceleration=self._heading_acceleration,
         )
 
@@ -196,7 +222,8 @@ class SE3Controller:
         self._min_thrust = quadrotor.min_total_thrust
         self._tan_tilt = math.tan(config.max_tilt)
         self._min_vertical_force = (
-            config.min_vertical_thrust_fraction * quadrotor.mass * quadrotor.gravity)
+            config.min_vertical_thrust_fraction * quadrotor.mass * quadrotor.gravity
+        )
         self.integral = [0.0, 0.0, 0.0]
 
     def reset(self) -> None:
@@ -204,8 +231,12 @@ class SE3Controller:
         self.integral = [0.0, 0.0, 0.0]
 
     def update(
-        self, dt: float, reference: Sequence,
-        position: Sequence[float], velocity: Sequence[float], rotation: Sequence[float],
+        self,
+        dt: float,
+        reference: Sequence,
+        position: Sequence[float],
+        velocity: Sequence[float],
+        rotation: Sequence[float],
     ) -> tuple[float, tuple[float, float, float]]:
         """One control step of ``dt`` [s]; ``rotation`` is R_wb row-major (9 floats).
 
@@ -230,8 +261,9 @@ class SE3Controller:
         # within the tilt limit and the thrust left over.
         fz = _clip(fz, self._min_vertical_force, self._max_thrust)
         horizontal = math.hypot(fx, fy)
-        horizontal_max = min(fz * self._tan_tilt,
-                             math.sqrt(max(0.0, self._max_thrust**2 - fz * fz)))
+        horizontal_max = min(
+            fz * self._tan_tilt, math.sqrt(max(0.0, self._max_thrust**2 - fz * fz))
+        )
         saturated = horizontal > horizontal_max
         if saturated:
             fx, fy = fx * horizontal_max / horizontal, fy * horizontal_max / horizontal
@@ -282,8 +314,9 @@ class RateController:
         self._yaw_coefficient = quadrotor.yaw_moment_coefficient
         self._bounds = (quadrotor.min_motor_thrust, quadrotor.max_motor_thrust)
 
-    def update(self, thrust: float, rate_command: Sequence[float],
-               body_rates: Sequence[float]) -> tuple[float, float, float, float]:
+    def update(
+        self, thrust: float, rate_command: Sequence[float], body_rates: Sequence[float]
+    ) -> tuple[float, float, float, float]:
         """Rotor thrusts [N] that give ``thrust`` and the torque tracking ``rate_command``.
 
         When the rotors saturate, roll/pitch torque is kept before yaw torque and the collective
@@ -364,26 +397,36 @@ class InnerLoop:
         time = float(_finite("t", [t], (1,))[0])
         if self._reference_time is not None and time < self._reference_time:
             raise InputError(
-                f"reference time {time} s is before the previous one {self._reference_time} s")
+                f"reference time {time} s is before the previous one {self._reference_time} s"
+            )
         self._velocity_target = tuple(_finite("velocity", velocity, (3,)).tolist())
         self._heading_rate_target = float(_finite("heading_rate", [heading_rate], (1,))[0])
         self._reference_time = time
 
     def hovering(self, t: float) -> bool:
         """Whether the tracker hovers at ``t`` [s]: no reference yet, or none for the timeout."""
-        return (self._reference_time is None
-                or t - self._reference_time > self.config.tracker.hover_timeout)
+        return (
+            self._reference_time is None
+            or t - self._reference_time > self.config.tracker.hover_timeout
+        )
 
     def update(self, t: float, state: QuadrotorState) -> tuple[float, float, float, float]:
         """Rotor thrust commands [N] for the plant at time ``t`` [s] from a state snapshot."""
         return self.update_flat(
-            t, state.position.tolist(), state.velocity.tolist(), state.rotation.ravel().tolist(),
+            t,
+            state.position.tolist(),
+            state.velocity.tolist(),
+            state.rotation.ravel().tolist(),
             state.body_rates.tolist(),
         )
 
     def update_flat(
-        self, t: float, position: Sequence[float], velocity: Sequence[float],
-        rotation: Sequence[float], body_rates: Sequence[float],
+        self,
+        t: float,
+        position: Sequence[float],
+        velocity: Sequence[float],
+        rotation: Sequence[float],
+        body_rates: Sequence[float],
     ) -> tuple[float, float, float, float]:
         """:meth:`update` on floats: R_wb row-major (9,), the rest (3,) each (see
         :meth:`~curvitrack.sim.quadrotor.Quadrotor.flat_state`). Call it every plant step; the
@@ -399,13 +442,17 @@ class InnerLoop:
             else:
                 dt = max(t - self._last_control, 1e-6)
                 hover = self.hovering(t)
-                self.tracker.step(dt, (0.0, 0.0, 0.0) if hover else self._velocity_target,
-                                  0.0 if hover else self._heading_rate_target)
+                self.tracker.step(
+                    dt,
+                    (0.0, 0.0, 0.0) if hover else self._velocity_target,
+                    0.0 if hover else self._heading_rate_target,
+                )
                 self._next_control += self._period
                 if self._next_control <= t:
                     self._next_control = t + self._period
             self._thrust, self._rate_command = self.controller.update(
-                dt, self.tracker.flat(), position, velocity, rotation)
+                dt, self.tracker.flat(), position, velocity, rotation
+            )
             self._last_control = t
         return self.rate_controller.update(self._thrust, self._rate_command, body_rates)
 

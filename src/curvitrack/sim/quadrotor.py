@@ -78,9 +78,15 @@ def rotation_from_quaternion(w: float, x: float, y: float, z: float) -> tuple[fl
     xy, xz, yz = x * y, x * z, y * z
     wx, wy, wz = w * x, w * y, w * z
     return (
-        1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
-        2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
-        2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy),
+        1.0 - 2.0 * (yy + zz),
+        2.0 * (xy - wz),
+        2.0 * (xz + wy),
+        2.0 * (xy + wz),
+        1.0 - 2.0 * (xx + zz),
+        2.0 * (yz - wx),
+        2.0 * (xz - wy),
+        2.0 * (yz + wx),
+        1.0 - 2.0 * (xx + yy),
     )
 
 
@@ -112,7 +118,9 @@ class Quadrotor:
     """
 
     def __init__(
-        self, config: QuadrotorConfig | None = None, position: ArrayLike = (0.0, 0.0, 0.0),
+        self,
+        config: QuadrotorConfig | None = None,
+        position: ArrayLike = (0.0, 0.0, 0.0),
         heading: float = 0.0,
     ) -> None:
         self.config = config or QuadrotorConfig()
@@ -179,8 +187,9 @@ class Quadrotor:
         if len(motor_commands) != 4:
             raise InputError(f"motor_commands must have 4 entries, got {len(motor_commands)}")
         c1, c2, c3, c4 = (float(c) for c in motor_commands)
-        if not (math.isfinite(c1) and math.isfinite(c2) and math.isfinite(c3)
-                and math.isfinite(c4)):
+        if not (
+            math.isfinite(c1) and math.isfinite(c2) and math.isfinite(c3) and math.isfinite(c4)
+        ):
             i = next(i for i, c in enumerate((c1, c2, c3, c4)) if not math.isfinite(c))
             raise InputError(f"motor_commands[{i}] must be finite, got {motor_commands[i]}")
         lo, hi = self._thrust_bounds

@@ -42,15 +42,14 @@ class QuadrotorConfig(Config):
         0.016, gt=0, description="[m] rotor drag torque per unit thrust (N m / N); assumed"
     )
     motor_time_constant: float = Field(
-        0.04, gt=0,
+        0.04,
+        gt=0,
         description="[s] first-order lag of each rotor's thrust; assumed (0.03-0.05 typical)",
     )
     max_motor_thrust: float = Field(
         19.4, gt=0, description="[N] per rotor; assumed, gives thrust-to-weight 2.2 at 3.6 kg"
     )
-    min_motor_thrust: float = Field(
-        0.0, ge=0, description="[N] per rotor (idle); assumed"
-    )
+    min_motor_thrust: float = Field(0.0, ge=0, description="[N] per rotor (idle); assumed")
     drag_xy: float = Field(
         0.6, ge=0, description="[N s/m] linear drag along body x and y; assumed (4.8 N at 8 m/s)"
     )
@@ -86,12 +85,15 @@ class TrackerConfig(Config):
         0.5, gt=0, description="[s] hover when no reference came for this long; DESIGN.md (MRS)"
     )
     acceleration_gain: float = Field(
-        20.0, gt=0,
+        20.0,
+        gt=0,
         description="[1/s] gain from acceleration error to jerk; with the velocity gain of "
         "acceleration_gain / 4 the shaping is critically damped near the target",
     )
     braking_jerk_fraction: float = Field(
-        0.5, gt=0, le=1,
+        0.5,
+        gt=0,
+        le=1,
         description="[-] share of the jerk limit assumed when planning to stop the acceleration "
         "exactly at the target velocity; < 1 leaves margin against overshoot",
     )
@@ -117,20 +119,24 @@ class ControllerConfig(Config):
     kr_xy: float = Field(6.0, gt=0, description="[1/s] roll/pitch attitude gain")
     kr_z: float = Field(3.0, gt=0, description="[1/s] yaw attitude gain")
     max_tilt: float = Field(
-        math.radians(60.0), gt=0, lt=math.pi / 2,
+        math.radians(60.0),
+        gt=0,
+        lt=math.pi / 2,
         description="[rad] max angle between thrust and vertical; assumed (MRS-like 60 deg)",
     )
     min_vertical_thrust_fraction: float = Field(
         0.2, gt=0, lt=1, description="[-] lower bound on the vertical thrust, times m g"
     )
     max_body_rate_xy: float = Field(
-        3.0, gt=0,
+        3.0,
+        gt=0,
         description="[rad/s] roll/pitch rate command; assumed, at 6 rad/s the tilt overshoots the "
         "tilt limit by ~6 deg when the force saturates",
     )
     max_body_rate_z: float = Field(3.0, gt=0, description="[rad/s] yaw rate command")
     rate_gain_xy: float = Field(
-        16.0, gt=0,
+        16.0,
+        gt=0,
         description="[1/s] attitude-rate loop (Pixhawk) roll/pitch; damping ~0.6 with motor lag",
     )
     rate_gain_z: float = Field(6.0, gt=0, description="[1/s] attitude-rate loop yaw")
@@ -143,7 +149,9 @@ class UAVSimConfig(Config):
     tracker: TrackerConfig = TrackerConfig()
     controller: ControllerConfig = ControllerConfig()
     plant_dt: float = Field(
-        0.005, gt=0, le=0.01,
+        0.005,
+        gt=0,
+        le=0.01,
         description="[s] plant integration step; the attitude-rate loop runs at this step too",
     )
 
@@ -168,7 +176,8 @@ class RangefinderConfig(Config):
     max_range: float = Field(40.0, gt=0, description="[m] LIDAR-Lite v3 datasheet: 40 m")
     min_range: float = Field(0.0, ge=0, description="[m] shortest reported range")
     noise_sigma: float = Field(
-        0.025, ge=0,
+        0.025,
+        ge=0,
         description="[m] Gaussian noise; LIDAR-Lite v3 datasheet accuracy +-2.5 cm beyond 1 m, "
         "taken as one sigma",
     )

@@ -48,14 +48,19 @@ def _checked(name: str, value: ArrayLike, shape: tuple[int, ...]) -> list[float]
 class Rangefinder:
     """Downward rangefinder; ``rng`` draws the noise (pass a seeded generator for repeatability)."""
 
-    def __init__(self, config: RangefinderConfig | None = None,
-                 rng: np.random.Generator | None = None) -> None:
+    def __init__(
+        self, config: RangefinderConfig | None = None, rng: np.random.Generator | None = None
+    ) -> None:
         self.config = config or RangefinderConfig()
         self.rng = rng if rng is not None else np.random.default_rng()
 
     def true_range(
-        self, position: ArrayLike, rotation: ArrayLike, water_elevation: float,
-        deck_center: ArrayLike | None = None, deck_rotation: ArrayLike | None = None,
+        self,
+        position: ArrayLike,
+        rotation: ArrayLike,
+        water_elevation: float,
+        deck_center: ArrayLike | None = None,
+        deck_rotation: ArrayLike | None = None,
         deck_size: ArrayLike | None = None,
     ) -> RangeReading | None:
         """Noise-free return, or ``None`` when nothing is within [min_range, max_range].
@@ -85,8 +90,11 @@ class Rangefinder:
             if deck_size is None:
                 raise InputError("deck_size (length, width) [m] is required with deck_center")
             cx, cy, cz = _checked("deck_center", deck_center, (3,))
-            d = (_LEVEL if deck_rotation is None
-                 else _checked("deck_rotation", deck_rotation, (3, 3)))
+            d = (
+                _LEVEL
+                if deck_rotation is None
+                else _checked("deck_rotation", deck_rotation, (3, 3))
+            )
             length, width = _checked("deck_size", deck_size, (2,))
             if length <= 0.0 or width <= 0.0:
                 raise InputError(f"deck_size must be positive, got {(length, width)}")
@@ -108,13 +116,18 @@ class Rangefinder:
         return RangeReading(distance, surface)
 
     def measure(
-        self, position: ArrayLike, rotation: ArrayLike, water_elevation: float,
-        deck_center: ArrayLike | None = None, deck_rotation: ArrayLike | None = None,
+        self,
+        position: ArrayLike,
+        rotation: ArrayLike,
+        water_elevation: float,
+        deck_center: ArrayLike | None = None,
+        deck_rotation: ArrayLike | None = None,
         deck_size: ArrayLike | None = None,
     ) -> RangeReading | None:
         """A noisy reading (same arguments as :meth:`true_range`); never below zero."""
-        reading = self.true_range(position, rotation, water_elevation, deck_center,
-                                  deck_rotation, deck_size)
+        reading = self.true_range(
+            position, rotation, water_elevation, deck_center, deck_rotation, deck_size
+        )
         if reading is None:
             return None
         noisy = reading.range + self.config.noise_sigma * float(self.rng.standard_normal())

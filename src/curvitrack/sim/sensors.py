@@ -206,9 +206,9 @@ class PoseSensor:
         detected = seen & (uniform[:, 0] < c.detection_probability)
         position_sigma = _range_sigma(c.position_sigma_a, c.position_sigma_b, distance)
         heading_noise = normal[:, 3] * _range_sigma(c.heading_sigma_a, c.heading_sigma_b, distance)
-        magnitude = c.heading_outlier_min + (
-            c.heading_outlier_max - c.heading_outlier_min
-        ) * uniform[:, 2]
+        magnitude = (
+            c.heading_outlier_min + (c.heading_outlier_max - c.heading_outlier_min) * uniform[:, 2]
+        )
         outlier_error = np.where(uniform[:, 3] < 0.5, -magnitude, magnitude)
         heading_noise = np.where(
             uniform[:, 1] < c.heading_outlier_probability, outlier_error, heading_noise

@@ -33,8 +33,11 @@ class UAVSimulator:
     """
 
     def __init__(
-        self, config: UAVSimConfig | None = None, limits: ConstraintSet | None = None,
-        initial_position: ArrayLike = (0.0, 0.0, 0.0), initial_heading: float = 0.0,
+        self,
+        config: UAVSimConfig | None = None,
+        limits: ConstraintSet | None = None,
+        initial_position: ArrayLike = (0.0, 0.0, 0.0),
+        initial_heading: float = 0.0,
     ) -> None:
         self.config = config or UAVSimConfig()
         self.quadrotor = Quadrotor(self.config.quadrotor, initial_position, initial_heading)
@@ -85,5 +88,19 @@ class UAVSimulator:
         heading_rate, heading_acc] (world ENU, SI), from the true plant state."""
         s = self.quadrotor.state
         p, v, a = s.position, s.velocity, s.acceleration
-        return np.array([p[0], v[0], a[0], p[1], v[1], a[1], p[2], v[2], a[2], s.heading,
-                         s.heading_rate, s.heading_acceleration])
+        return np.array(
+            [
+                p[0],
+                v[0],
+                a[0],
+                p[1],
+                v[1],
+                a[1],
+                p[2],
+                v[2],
+                a[2],
+                s.heading,
+                s.heading_rate,
+                s.heading_acceleration,
+            ]
+        )

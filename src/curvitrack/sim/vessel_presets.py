@@ -141,7 +141,9 @@ _OTTER_UMAX = 6.0 * 0.5144  # Fossen: max speed 6 kn, used to set Xu
 VESSEL_PRESETS: dict[str, VesselParams] = {
     "wamv": VesselParams(name="wamv", **_VRX_WAMV_HULL, **_VRX_NEW_DAMPING),
     "wamv-gazebo11": VesselParams(
-        name="wamv-gazebo11", **_VRX_WAMV_HULL, **_VRX_GAZEBO11_DAMPING,
+        name="wamv-gazebo11",
+        **_VRX_WAMV_HULL,
+        **_VRX_GAZEBO11_DAMPING,
         apply_added_mass_coriolis=False,  # as VRX's Gazebo-11 plugin runs (osrf/vrx#441)
     ),
     "otter": VesselParams(
