@@ -67,6 +67,7 @@ class UpdateResult:
 
 
 ACCEPTED = UpdateResult(True)
+GATED = UpdateResult(False, OUTLIER)
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,11 @@ class Predictor(ABC):
     def __init__(self, config: FilterConfig) -> None:
         self.config = config
         self._thresholds = {d: gate_threshold(config.gate_probability, d) for d in range(1, 7)}
+        # The config is frozen: what every update reads from it is looked up once here.
+        self._sensor_types = {name: SENSOR_TYPES[name] for name in config.sensors}
+        self._reinit_gap_s = config.reinit_gap_s
+        self._max_outliers = config.max_consecutive_outliers
+        self._replay_window_s = config.replay_window_s
         self.rejections: Counter[str] = Counter()
         self.accepted = 0
         self.reinitialisations = 0
@@ -134,28 +140,26 @@ class Predictor(ABC):
     def update(self, measurement: Measurement) -> UpdateResult:
         """Take one measurement (in arrival order); see the module docstring for the rules."""
         sensor = measurement.sensor
-        if sensor not in self.config.sensors:
+        kind = self._sensor_types.get(sensor)
+        if kind is None:
             raise InputError(
                 f"{self.method} is not configured for sensor {sensor!r}; "
                 f"configured: {', '.join(self.config.sensors)}"
             )
-        if type(measurement) is not SENSOR_TYPES[sensor]:
+        if type(measurement) is not kind:
             raise InputError(
-                f"sensor {sensor!r} must deliver {SENSOR_TYPES[sensor].__name__}, "
-                f"got {type(measurement).__name__}"
+                f"sensor {sensor!r} must deliver {kind.__name__}, got {type(measurement).__name__}"
             )
         if not is_finite(measurement):
             return self._reject(NON_FINITE)
+        t = measurement.t
         last = self._last_stamp.get(sensor)
-        if last is not None and measurement.t <= last:
+        if last is not None and t <= last:
             return self._reject(NOT_INCREASING)
-        is_pose = type(measurement) is PoseMeasurement
+        is_pose = kind is PoseMeasurement
         lost = (
             is_pose
-            and (
-                measurement.t - self.t > self.config.reinit_gap_s
-                or self._outliers_in_a_row >= self.config.max_consecutive_outliers
-            )
+            and (t - self.t > self._reinit_gap_s or self._outliers_in_a_row >= self._max_outliers)
             if self.t is not None
             else False
         )
@@ -166,13 +170,13 @@ class Predictor(ABC):
                 self.reinitialisations += 1
                 self.reset()
             self._x, self._P = self._initial_state(measurement)
-            self.t = measurement.t
+            self.t = t
             result = ACCEPTED
-        elif measurement.t >= self.t:
+        elif t >= self.t:
             result = self._step(measurement)
         else:
             return self._late(measurement)
-        self._last_stamp[sensor] = measurement.t
+        self._last_stamp[sensor] = t
         if result.accepted:
             self.accepted += 1
             self._remember(measurement)
@@ -189,7 +193,7 @@ class Predictor(ABC):
         x, P = self._propagate(self._x, self._P, measurement.t - self.t)
         corrected = self._correct(x, P, measurement)
         if isinstance(corrected, float):
-            return UpdateResult(False, OUTLIER)
+            return GATED
         self._x, self._P = corrected
         self.t = measurement.t
         return ACCEPTED
@@ -219,7 +223,7 @@ class Predictor(ABC):
     def _remember(self, measurement: Measurement) -> None:
         history = self._history
         history.append((measurement, self.t, self._x, self._P))
-        horizon = self.t - self.config.replay_window_s
+        horizon = self.t - self._replay_window_s
         while len(history) > 1 and history[1][1] <= horizon:
             history.popleft()
 
@@ -234,14 +238,16 @@ class Predictor(ABC):
     def predict(self, horizons: ArrayLike) -> PosePrediction:
         """Predicted poses ``horizons`` seconds (>= 0) after the latest accepted measurement."""
         self._require_initialised()
-        h = np.atleast_1d(np.asarray(horizons, dtype=float))
+        h = np.asarray(horizons, dtype=float)
+        if h.ndim != 1:
+            h = np.atleast_1d(h)
         if h.ndim != 1 or h.size == 0:
             raise InputError(
                 f"horizons must be a non-empty 1-D list of seconds, got shape {h.shape}"
             )
-        if not np.all(np.isfinite(h)):
-            raise InputError(f"horizon {int(np.flatnonzero(~np.isfinite(h))[0])} is not finite")
-        if np.any(h < 0):
+        if not (h.min() >= 0.0 and h.max() < math.inf):  # one cheap test for the usual case
+            if not np.all(np.isfinite(h)):
+                raise InputError(f"horizon {int(np.flatnonzero(~np.isfinite(h))[0])} is not finite")
             bad = int(np.flatnonzero(h < 0)[0])
             raise InputError(
                 f"horizon {bad} is negative ({h[bad]} s): predictions are for the future"

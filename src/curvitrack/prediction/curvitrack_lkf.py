@@ -33,7 +33,6 @@ import numpy as np
 from curvitrack.geometry import world_to_body_xy, wrap_to_pi
 from curvitrack.prediction.base import Array, PosePrediction, grid_steps
 from curvitrack.prediction.config import CurviTrackConfig
-from curvitrack.prediction.kalman import constant_velocity_pose_covariance
 from curvitrack.prediction.linear import LinearPredictor
 
 
@@ -46,7 +45,9 @@ class CurviTrack(LinearPredictor):
 
     def __init__(self, config: CurviTrackConfig | None = None) -> None:
         super().__init__(config or CurviTrackConfig())
-        self._step_noise = self._noise_rate * self.config.prediction_step_s
+        c = self.config
+        # Share of the lateral velocity kept over one prediction step, exp(-Ky dt).
+        self._keep = math.exp(-c.lateral_drag_per_s * c.prediction_step_s)
 
     def _noise_intensity(self) -> Array:
         c = self.config
@@ -79,56 +80,44 @@ class CurviTrack(LinearPredictor):
         x, P = self._x, self._P
         step = self.config.prediction_step_s
         n_steps, position = grid_steps(horizons, step)
-        px, py, pz, heading0, _, _, vz, rate = x.tolist()
-        surge, sway = world_to_body_xy(heading0, x[4], x[5])
-        body_u, body_w = _body_velocities(
-            float(surge),
-            float(sway),
-            rate * step,
-            math.exp(-self.config.lateral_drag_per_s * step),
-            n_steps,
-        )
+        px, py, pz, heading0, vx, vy, vz, rate = x.tolist()
+        surge, sway = world_to_body_xy(heading0, vx, vy)
+        body = _body_velocities(float(surge), float(sway), rate * step, self._keep, n_steps)
         # World velocity as a complex number: e^(i heading_k) (surge_k + i sway_k).
-        turn = np.exp(1j * (heading0 + (rate * step) * np.arange(n_steps + 1)))
-        world = turn * (np.array(body_u) + 1j * np.array(body_w))
+        world = np.exp(1j * (heading0 + (rate * step) * np.arange(n_steps + 1))) * body
         # Positions are piecewise linear between model steps (p(k+1) = p(k) + dt v(k)).
         low = np.minimum(position.astype(int), n_steps - 1)
         frac = position - low
         at_low = world[low]
         travelled = step * (np.cumsum(world)[low] + (frac - 1.0) * at_low)
-        moved = world[low + 1] - at_low
-        pose = np.empty((len(horizons), 4))
-        pose[:, 0] = px + travelled.real
-        pose[:, 1] = py + travelled.imag
+        speed = at_low + frac * (world[low + 1] - at_low)
+        n = len(horizons)
+        pose = np.empty((n, 4))
+        pose[:, :2] = (complex(px, py) + travelled).view(np.float64).reshape(n, 2)
         pose[:, 2] = pz + vz * horizons
         pose[:, 3] = wrap_to_pi(heading0 + rate * horizons)
-        velocity = np.empty((len(horizons), 4))
-        speed = at_low + frac * moved
-        velocity[:, 0] = speed.real
-        velocity[:, 1] = speed.imag
+        velocity = np.empty((n, 4))
+        velocity[:, :2] = speed.view(np.float64).reshape(n, 2)
         velocity[:, 2] = vz
         velocity[:, 3] = rate
-        Q = self._step_noise
-        covariance = constant_velocity_pose_covariance(
-            P[:4, :4], P[:4, 4:], P[4:, 4:], Q[:4, :4], Q[4:, 4:], step, position
-        )
-        return PosePrediction(self.t + horizons, pose, velocity, covariance)
+        return PosePrediction(self.t + horizons, pose, velocity, self._pose_covariance(P, position))
 
 
-def _body_velocities(
-    surge: float, sway: float, turn: float, keep: float, n_steps: int
-) -> tuple[list[float], list[float]]:
+def _body_velocities(surge: float, sway: float, turn: float, keep: float, n_steps: int) -> Array:
     """Body-frame velocity [m/s] at steps 0..N: ``v(k+1) = R(-turn) diag(1, keep) v(k)``.
 
     ``turn`` = heading rate x step [rad], ``keep`` = exp(-Ky dt): the share of the lateral velocity
-    that survives one step. Plain floats: for ~100 steps this beats array operations.
+    that survives one step. Returns ``surge_k + i sway_k``, shape (N + 1,). The recursion runs on
+    plain floats (for ~100 steps this beats array operations), stored as (surge, sway) pairs that
+    one array conversion turns into complex numbers.
     """
     c, s = math.cos(turn), math.sin(turn)
     a, b, d = c, s * keep, c * keep
     u, w = surge, sway
-    us, ws = [u], [w]
+    pairs = [u, w]
+    append = pairs.append
     for _ in range(n_steps):
         u, w = a * u + b * w, d * w - s * u
-        us.append(u)
-        ws.append(w)
-    return us, ws
+        append(u)
+        append(w)
+    return np.array(pairs).view(np.complex128)

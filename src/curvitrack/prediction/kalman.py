@@ -50,7 +50,8 @@ def gated_update(
     """
     # One Cholesky solve (LAPACK dposv: S is symmetric positive definite) gives S^-1 y and
     # S^-1 C^T together; the general solver is the fallback when S is not positive definite.
-    rhs = np.concatenate((y[:, None], C.T), axis=1)
+    # The right-hand side [y, C^T] is built as its transpose, so it is already column-major.
+    rhs = np.concatenate((y[None], C)).T
     _, solved, info = dposv(S, rhs)
     if info != 0:
         solved = np.linalg.solve(S, rhs)
@@ -97,9 +98,11 @@ def constant_velocity_pose_covariance(
     n = len(P_pp)
     k = np.asarray(steps, dtype=float)
     T = k * step
-    coefficients = np.stack(
-        (np.ones_like(k), T, T * T, k, (step * step / 6.0) * (k - 1.0) * k * (2.0 * k - 1.0)),
-        axis=1,
-    )
-    blocks = np.stack((P_pp, P_pv + P_pv.T, P_vv, Q_pp, Q_vv)).reshape(5, n * n)
+    coefficients = np.empty((len(k), 5))
+    coefficients[:, 0] = 1.0
+    coefficients[:, 1] = T
+    coefficients[:, 2] = T * T
+    coefficients[:, 3] = k
+    coefficients[:, 4] = (step * step / 6.0) * (k - 1.0) * k * (2.0 * k - 1.0)
+    blocks = np.array((P_pp, P_pv + P_pv.T, P_vv, Q_pp, Q_vv)).reshape(5, n * n)
     return coefficients.dot(blocks).reshape(len(k), n, n)

@@ -15,9 +15,13 @@ from typing import ClassVar
 import numpy as np
 
 from curvitrack.geometry import wrap_to_pi
-from curvitrack.prediction.base import Array, Predictor
+from curvitrack.prediction.base import SENSOR_TYPES, Array, Predictor
 from curvitrack.prediction.config import FilterConfig
-from curvitrack.prediction.kalman import covariance_time_update, selected_update
+from curvitrack.prediction.kalman import (
+    constant_velocity_pose_covariance,
+    covariance_time_update,
+    selected_update,
+)
 from curvitrack.prediction.measurements import (
     ImuMeasurement,
     Measurement,
@@ -42,17 +46,27 @@ class LinearPredictor(Predictor):
         self._shift = np.zeros((2 * n, 2 * n))
         self._shift[np.arange(n), np.arange(n, 2 * n)] = 1.0
         self._noise_rate = self._noise_intensity()
+        # Forecast constants: where the pose / pose-rate blocks of P sit, and those blocks of the
+        # process noise of one prediction step.
+        pose = list(self.pose_rows)
+        rates = [row + n for row in pose]
+        self._pose_index = np.array(pose)
+        self._rate_index = np.array(rates)
+        self._pose_blocks = (_block(pose, pose), _block(pose, rates), _block(rates, rates))
+        step_noise = self._noise_rate * config.prediction_step_s
+        self._step_noise_pp = step_noise[_block(pose, pose)]
+        self._step_noise_vv = step_noise[_block(rates, rates)]
         self._cached_dt = -1.0
         self._A = self._Q = None
-        pose = _as_rows(self.pose_rows)
-        self._rows = {
-            PoseMeasurement: (pose, 3),
+        rows = {
+            PoseMeasurement: (_as_rows(self.pose_rows), 3),
             PositionMeasurement: (_as_rows(self.pose_rows[:3]), None),
         }
         if self.imu_rows is not None:
-            self._rows[ImuMeasurement] = (np.array(self.imu_rows), 2)
+            rows[ImuMeasurement] = (np.array(self.imu_rows), 2)
         noise = config.noise
-        self._R = {}
+        #: per sensor: measured state rows, index of the angle within z (or None), R, gate.
+        self._models: dict[str, tuple[slice | np.ndarray, int | None, Array, float]] = {}
         for sensor in config.sensors:
             if sensor in ("apriltag", "uvdar"):
                 n_ = getattr(noise, sensor)
@@ -62,7 +76,13 @@ class LinearPredictor(Predictor):
             else:
                 imu = noise.imu
                 std = [imu.attitude_std, imu.attitude_std, imu.heading_std] + [imu.rate_std] * 3
-            self._R[sensor] = np.diag(np.square(std))
+            measured, angle = rows[SENSOR_TYPES[sensor]]
+            self._models[sensor] = (
+                measured,
+                angle,
+                np.diag(np.square(std)),
+                self._threshold(len(std)),
+            )
 
     @abstractmethod
     def _noise_intensity(self) -> Array:
@@ -91,10 +111,9 @@ class LinearPredictor(Predictor):
         return A.dot(x)
 
     def _correct(self, x: Array, P: Array, measurement: Measurement) -> tuple[Array, Array] | float:
-        rows, angle = self._rows[type(measurement)]
+        rows, angle, R, threshold = self._models[measurement.sensor]
         z = np.array(measurement.values())
-        R = self._R[measurement.sensor]
-        result = selected_update(x, P, z, rows, R, self._threshold(len(z)), angle)
+        result = selected_update(x, P, z, rows, R, threshold, angle)
         if isinstance(result, float):
             return result
         x_new, P_new, _ = result
@@ -111,18 +130,29 @@ class LinearPredictor(Predictor):
         std = np.empty(2 * n)
         std[:n] = config.initial_attitude_std
         std[n:] = config.initial_attitude_rate_std
-        std[list(self.pose_rows)] = np.sqrt(np.diag(self._R[pose.sensor]))
+        std[list(self.pose_rows)] = np.sqrt(np.diag(self._models[pose.sensor][2]))
         velocity_rows = [row + n for row in self.pose_rows]
         std[velocity_rows[:3]] = config.initial_velocity_std
         std[velocity_rows[3]] = config.initial_heading_rate_std
         return x, np.diag(std**2)
 
-    def _pose_blocks(self, P: Array) -> tuple[Array, Array, Array]:
-        """Pose block, pose-rate cross block and rate block of ``P``."""
-        n = self.positional
-        p = list(self.pose_rows)
-        v = [row + n for row in p]
-        return P[np.ix_(p, p)], P[np.ix_(p, v)], P[np.ix_(v, v)]
+    def _pose_covariance(self, P: Array, steps: Array) -> Array:
+        """Covariance of (x, y, z, heading) after ``steps`` (fractional) prediction steps.
+
+        The closed form of iterating ``P <- A P A^T + Q`` at ``prediction_step_s``
+        (:func:`~curvitrack.prediction.kalman.constant_velocity_pose_covariance`); shape
+        (len(steps), 4, 4).
+        """
+        pp, pv, vv = self._pose_blocks
+        return constant_velocity_pose_covariance(
+            P[pp],
+            P[pv],
+            P[vv],
+            self._step_noise_pp,
+            self._step_noise_vv,
+            self.config.prediction_step_s,
+            steps,
+        )
 
 
 def _as_rows(rows: tuple[int, ...]) -> slice | np.ndarray:
@@ -130,3 +160,11 @@ def _as_rows(rows: tuple[int, ...]) -> slice | np.ndarray:
     if list(rows) == list(range(rows[0], rows[0] + len(rows))):
         return slice(rows[0], rows[0] + len(rows))
     return np.array(rows)
+
+
+def _block(rows: list[int], columns: list[int]) -> tuple[slice, slice] | tuple[np.ndarray, ...]:
+    """Index of the ``rows`` x ``columns`` block of a matrix: slices (a view) when contiguous."""
+    rows_index, columns_index = _as_rows(tuple(rows)), _as_rows(tuple(columns))
+    if isinstance(rows_index, slice) and isinstance(columns_index, slice):
+        return rows_index, columns_index
+    return np.ix_(rows, columns)

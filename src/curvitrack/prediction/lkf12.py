@@ -15,7 +15,6 @@ import numpy as np
 from curvitrack.geometry import wrap_to_pi
 from curvitrack.prediction.base import Array, PosePrediction
 from curvitrack.prediction.config import Lkf12Config
-from curvitrack.prediction.kalman import constant_velocity_pose_covariance
 from curvitrack.prediction.linear import LinearPredictor
 
 
@@ -49,22 +48,10 @@ class Lkf12(LinearPredictor):
         return np.diag(np.square(std))
 
     def _forecast(self, horizons: Array) -> PosePrediction:
-        x, P = self._x, self._P
-        pose_rows = list(self.pose_rows)
-        rate_rows = [row + 6 for row in pose_rows]
-        velocity = np.tile(x[rate_rows], (len(horizons), 1))
-        pose = x[pose_rows] + horizons[:, None] * velocity
+        x = self._x
+        velocity = np.empty((len(horizons), 4))
+        velocity[:] = x[self._rate_index]
+        pose = x[self._pose_index] + horizons[:, None] * velocity
         pose[:, 3] = wrap_to_pi(pose[:, 3])
-        step = self.config.prediction_step_s
-        Q = self._noise_rate * step
-        P_pp, P_pv, P_vv = self._pose_blocks(P)
-        covariance = constant_velocity_pose_covariance(
-            P_pp,
-            P_pv,
-            P_vv,
-            Q[np.ix_(pose_rows, pose_rows)],
-            Q[np.ix_(rate_rows, rate_rows)],
-            step,
-            horizons / step,
-        )
+        covariance = self._pose_covariance(self._P, horizons / self.config.prediction_step_s)
         return PosePrediction(self.t + horizons, pose, velocity, covariance)

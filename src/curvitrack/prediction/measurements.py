@@ -85,4 +85,4 @@ def arrival_time(measurement: Measurement) -> float:
 
 def is_finite(measurement: Measurement) -> bool:
     """True when the stamp and every value are finite numbers."""
-    return math.isfinite(measurement.t) and all(math.isfinite(v) for v in measurement.values())
+    return math.isfinite(measurement.t) and all(map(math.isfinite, measurement.values()))
