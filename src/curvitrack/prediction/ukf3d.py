@@ -22,6 +22,10 @@ roll, pitch, heading and their rates taken as p, q, r for small roll and pitch),
 transform of the measurement equals the linear update and the filter uses
 :func:`~curvitrack.prediction.kalman.selected_update`; the unscented transform carries the
 nonlinear time update and the forecast (sigma points redrawn at every forecast step).
+
+The model is evaluated for all 31 sigma points at once, as ``dX = L X`` (every linear term: yaw
+kinematics, propulsion and linear damping over the inertia, the vertical mass-spring-dampers)
+plus the nonlinear terms (planar kinematics, Coriolis, quadratic damping).
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg.lapack import dpotrf
 
 from curvitrack.geometry import wrap_to_pi
 from curvitrack.prediction.base import Array, PosePrediction, Predictor, grid_steps
@@ -42,6 +47,9 @@ from curvitrack.prediction.measurements import (
 DIMENSION = 15
 HEADING = 2
 POSE_ROWS = np.array([0, 1, 9, 2])
+POSE_BLOCK = np.ix_(POSE_ROWS, POSE_ROWS)
+# (v r, u r, u v): the products of (u, v, r) in the Coriolis terms of surge, sway and yaw.
+CORIOLIS_LEFT, CORIOLIS_RIGHT = np.array([1, 0, 0]), np.array([2, 2, 1])
 
 
 class Ukf3d(Predictor):
@@ -56,7 +64,11 @@ class Ukf3d(Predictor):
         lam = c.alpha**2 * (n + c.kappa) - n
         if n + lam <= 0:
             raise ValueError("Ukf3dConfig: alpha^2 (n + kappa) must be > 0")
-        self._spread = math.sqrt(n + lam)
+        # Sigma points are x + root @ offsets: x, x + spread root_j, x - spread root_j.
+        spread = math.sqrt(n + lam)
+        self._sigma_offsets = np.concatenate(
+            (np.zeros((n, 1)), spread * np.eye(n), -spread * np.eye(n)), axis=1
+        )
         self._wm = np.full(2 * n + 1, 0.5 / (n + lam))
         self._wm[0] = lam / (n + lam)
         self._wc = self._wm.copy()
@@ -70,52 +82,66 @@ class Ukf3d(Predictor):
         self._noise_rate = np.diag(np.square(std))
         noise = c.noise
         imu = noise.imu
+        #: per sensor: measured state rows, index of the angle within z (or None), R, gate.
         self._measurement = {
-            "apriltag": (POSE_ROWS, 3, _pose_R(noise.apriltag)),
-            "uvdar": (POSE_ROWS, 3, _pose_R(noise.uvdar)),
+            "apriltag": (POSE_ROWS, 3, _pose_R(noise.apriltag), self._threshold(4)),
+            "uvdar": (POSE_ROWS, 3, _pose_R(noise.uvdar), self._threshold(4)),
             "gnss": (
                 POSE_ROWS[:3], None,
                 np.diag([noise.gnss.position_std**2] * 2 + [noise.gnss.z_std**2]),
+                self._threshold(3),
             ),
             "imu": (
                 np.array([10, 11, 2, 13, 14, 5]), 2,
                 np.diag(np.square(
                     [imu.attitude_std, imu.attitude_std, imu.heading_std] + [imu.rate_std] * 3
                 )),
+                self._threshold(6),
             ),
         }  # fmt: skip
         v = c.vessel
-        self._m11 = v.mass + v.added_mass_surge
-        self._m22 = v.mass + v.added_mass_sway
-        self._m33 = v.yaw_inertia + v.added_mass_yaw
+        m11 = v.mass + v.added_mass_surge
+        m22 = v.mass + v.added_mass_sway
+        m33 = v.yaw_inertia + v.added_mass_yaw
+        # The linear terms of the model (see _derivative): dX = L X + nonlinear terms.
+        L = np.zeros((n, n))
+        L[2, 5] = 1.0  # heading' = r
+        L[3, 6], L[3, 3] = 1.0 / m11, -v.damping_surge / m11
+        L[4, 7], L[4, 4] = 1.0 / m22, -v.damping_sway / m22
+        L[5, 8], L[5, 5] = 1.0 / m33, -v.damping_yaw / m33
+        L[9, 12] = L[10, 13] = L[11, 14] = 1.0  # z' = w, roll' = p, pitch' = q
+        L[12, 9], L[12, 12] = -v.heave_stiffness / v.mass, -v.heave_damping / v.mass
+        L[13, 10] = -v.roll_stiffness / v.roll_inertia
+        L[13, 13] = -v.roll_damping / v.roll_inertia
+        L[14, 11] = -v.pitch_stiffness / v.pitch_inertia
+        L[14, 14] = -v.pitch_damping / v.pitch_inertia
+        self._linear = L
+        # Coriolis coefficients of (v r, u r, u v) and quadratic damping of (u, v, r), both over
+        # the inertia.
+        self._coriolis = np.array([[m22 / m11], [-m11 / m22], [-(m22 - m11) / m33]])
+        self._quadratic_damping = np.array([
+            [v.damping_surge_quadratic / m11],
+            [v.damping_sway_quadratic / m22],
+            [v.damping_yaw_quadratic / m33],
+        ])  # fmt: skip
 
     # ------------------------------------------------------------------ model
     def _derivative(self, X: Array) -> Array:
-        """Time derivative of the state for sigma points in the columns of ``X`` (15, m)."""
-        v = self.config.vessel
-        _, _, psi, u, sway, r, fx, fy, fn, z, roll, pitch, w, p, q = X
+        """Time derivative of the state for sigma points in the columns of ``X`` (15, m).
+
+        The module docstring's equations, split as ``L X`` (the linear terms) plus
+        ``x' = u cos psi - v sin psi``, ``y' = u sin psi + v cos psi`` and, for (u, v, r),
+        ``M^-1 (-C(nu) nu - D_quadratic |nu| nu)``.
+        """
+        dX = self._linear.dot(X)
+        psi, u, sway = X[2], X[3], X[4]
         c, s = np.cos(psi), np.sin(psi)
-        m11, m22, m33 = self._m11, self._m22, self._m33
-        dX = np.empty_like(X)
         dX[0] = u * c - sway * s
         dX[1] = u * s + sway * c
-        dX[2] = r
-        dX[3] = (
-            fx + m22 * sway * r - (v.damping_surge + v.damping_surge_quadratic * np.abs(u)) * u
-        ) / m11
-        dX[4] = (
-            fy - m11 * u * r - (v.damping_sway + v.damping_sway_quadratic * np.abs(sway)) * sway
-        ) / m22
-        dX[5] = (
-            fn - (m22 - m11) * u * sway - (v.damping_yaw + v.damping_yaw_quadratic * np.abs(r)) * r
-        ) / m33
-        dX[6:9] = 0.0
-        dX[9] = w
-        dX[10] = p
-        dX[11] = q
-        dX[12] = -(v.heave_stiffness * z + v.heave_damping * w) / v.mass
-        dX[13] = -(v.roll_stiffness * roll + v.roll_damping * p) / v.roll_inertia
-        dX[14] = -(v.pitch_stiffness * pitch + v.pitch_damping * q) / v.pitch_inertia
+        nu = X[3:6]
+        dX[3:6] += self._coriolis * (nu[CORIOLIS_LEFT] * nu[CORIOLIS_RIGHT]) - (
+            self._quadratic_damping * (np.abs(nu) * nu)
+        )
         return dX
 
     def _integrate(self, X: Array, dt: float) -> Array:
@@ -130,9 +156,7 @@ class Ukf3d(Predictor):
 
     def _unscented_step(self, x: Array, P: Array, dt: float) -> tuple[Array, Array]:
         """Unscented time update over ``dt``: sigma points through the model, plus Q dt."""
-        root = _cholesky(P) * self._spread
-        sigma = np.concatenate((x[:, None], x[:, None] + root, x[:, None] - root), axis=1)
-        sigma = self._integrate(sigma, dt)
+        sigma = self._integrate(x[:, None] + _cholesky(P).dot(self._sigma_offsets), dt)
         mean = sigma.dot(self._wm)
         deviation = sigma - mean[:, None]
         P_new = (deviation * self._wc).dot(deviation.T) + self._noise_rate * dt
@@ -160,9 +184,9 @@ class Ukf3d(Predictor):
         return self._unscented_step(x, P, dt)
 
     def _correct(self, x: Array, P: Array, measurement: Measurement) -> tuple[Array, Array] | float:
-        rows, angle, R = self._measurement[measurement.sensor]
+        rows, angle, R, threshold = self._measurement[measurement.sensor]
         z = np.array(measurement.values())
-        result = selected_update(x, P, z, rows, R, self._threshold(len(z)), angle)
+        result = selected_update(x, P, z, rows, R, threshold, angle)
         if isinstance(result, float):
             return result
         x_new, P_new, _ = result
@@ -176,10 +200,10 @@ class Ukf3d(Predictor):
         x, P = self._x, self._P
         means = np.empty((n_steps + 1, DIMENSION))
         covariances = np.empty((n_steps + 1, 4, 4))
-        means[0], covariances[0] = x, P[np.ix_(POSE_ROWS, POSE_ROWS)]
+        means[0], covariances[0] = x, P[POSE_BLOCK]
         for k in range(1, n_steps + 1):
             x, P = self._unscented_step(x, P, step)
-            means[k], covariances[k] = x, P[np.ix_(POSE_ROWS, POSE_ROWS)]
+            means[k], covariances[k] = x, P[POSE_BLOCK]
         low = np.minimum(position.astype(int), n_steps - 1)
         frac = (position - low)[:, None]
         state = means[low] * (1.0 - frac) + means[low + 1] * frac
@@ -203,9 +227,13 @@ def _pose_R(noise) -> Array:
 
 
 def _cholesky(P: Array) -> Array:
-    """Lower Cholesky factor; a little diagonal jitter if rounding made P indefinite."""
-    try:
-        return np.linalg.cholesky(P)
-    except np.linalg.LinAlgError:
-        jitter = 1e-9 * max(float(np.trace(P)) / len(P), 1e-12)
-        return np.linalg.cholesky(0.5 * (P + P.T) + jitter * np.eye(len(P)))
+    """Lower Cholesky factor (LAPACK dpotrf); a little diagonal jitter if rounding made P
+    indefinite."""
+    root, info = dpotrf(P, lower=1, clean=1)
+    if info == 0:
+        return root
+    jitter = 1e-9 * max(float(np.trace(P)) / len(P), 1e-12)
+    root, info = dpotrf(0.5 * (P + P.T) + jitter * np.eye(len(P)), lower=1, clean=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("ukf3d: covariance is not positive definite")
+    return root
