@@ -8,7 +8,7 @@ import pytest
 from curvitrack.errors import InputError
 from curvitrack.geometry import angle_difference, wrap_to_pi
 from curvitrack.prediction.base import NON_FINITE, NOT_INCREASING, OUTLIER
-from curvitrack.prediction.config import CurviTrackConfig
+from curvitrack.prediction.config import CurviTrackConfig, Ukf3dConfig, UkfVesselModel
 from curvitrack.prediction.curvitrack_lkf import CurviTrack
 from curvitrack.prediction.kalman import constant_velocity_pose_covariance
 from curvitrack.prediction.lkf12 import Lkf12
@@ -18,7 +18,7 @@ from curvitrack.prediction.measurements import (
     PositionMeasurement,
     arrival_time,
 )
-from curvitrack.prediction.ukf3d import Ukf3d
+from curvitrack.prediction.ukf3d import Ukf3d, _cholesky
 
 RADIUS, RATE = 20.0, 0.2  # 4 m/s on a 20 m circle, counter-clockwise
 RATE_HZ = 30.0
@@ -256,3 +256,77 @@ def test_constant_velocity_covariance_closed_form():
         P[:2, :2], P[:2, 2:], P[2:, 2:], Q[:2, :2], Q[2:, 2:], 0.05, np.arange(8)
     )
     np.testing.assert_allclose(closed, np.array(iterated), rtol=1e-12)
+
+
+def test_lkf12_forecast_matches_iterating_the_model():
+    predictor = Lkf12()
+    feed_circle(predictor, 4.0, np.random.default_rng(3))
+    x, P = predictor.state, predictor.covariance
+    step = predictor.config.prediction_step_s
+    A, Q = predictor._transition(step)
+    for _ in range(150):
+        x, P = A @ x, A @ P @ A.T + Q
+    p = predictor.predict([1.5])
+    rows = list(predictor.pose_rows)
+    np.testing.assert_allclose(p.pose[0, :3], x[rows[:3]], atol=1e-9)
+    np.testing.assert_allclose(p.velocity[0], x[[row + 6 for row in rows]], atol=1e-12)
+    np.testing.assert_allclose(p.covariance[0], P[np.ix_(rows, rows)], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("cls", [CurviTrack, Lkf12, Ukf3d])
+def test_horizons_are_validated(cls):
+    predictor = cls()
+    feed_circle(predictor, 1.0, np.random.default_rng(0))
+    for bad in ([1.0, math.inf], [-math.inf], [math.nan, 1.0]):
+        with pytest.raises(InputError, match="not finite"):
+            predictor.predict(bad)
+    with pytest.raises(InputError, match="horizon 1 is negative"):
+        predictor.predict([0.5, -1e-3])
+    for shape_error in ([], [[1.0, 2.0]]):
+        with pytest.raises(InputError, match="non-empty 1-D"):
+            predictor.predict(shape_error)
+    assert predictor.predict(1.0).pose.shape == (1, 4)
+
+
+def test_ukf_model_is_the_documented_fossen_model():
+    """The vectorised derivative against the module docstring's equations, row by row, with
+    added mass and quadratic damping (zero in the defaults) so that every term counts."""
+    vessel = UkfVesselModel(
+        added_mass_surge=20.0,
+        added_mass_sway=90.0,
+        added_mass_yaw=60.0,
+        damping_sway_quadratic=30.0,
+        damping_yaw_quadratic=150.0,
+    )
+    ukf = Ukf3d(Ukf3dConfig(vessel=vessel))
+    X = 3.0 * np.random.default_rng(4).normal(size=(15, 31))
+    _, _, psi, u, v, r, fx, fy, fn, z, roll, pitch, w, p, q = X
+    m11 = vessel.mass + vessel.added_mass_surge
+    m22 = vessel.mass + vessel.added_mass_sway
+    m33 = vessel.yaw_inertia + vessel.added_mass_yaw
+    d_u = vessel.damping_surge + vessel.damping_surge_quadratic * abs(u)
+    d_v = vessel.damping_sway + vessel.damping_sway_quadratic * abs(v)
+    d_r = vessel.damping_yaw + vessel.damping_yaw_quadratic * abs(r)
+    expected = np.array([
+        u * np.cos(psi) - v * np.sin(psi),
+        u * np.sin(psi) + v * np.cos(psi),
+        r,
+        (fx + m22 * v * r - d_u * u) / m11,
+        (fy - m11 * u * r - d_v * v) / m22,
+        (fn - (m22 - m11) * u * v - d_r * r) / m33,
+        0 * fx, 0 * fy, 0 * fn,
+        w, p, q,
+        -(vessel.heave_stiffness * z + vessel.heave_damping * w) / vessel.mass,
+        -(vessel.roll_stiffness * roll + vessel.roll_damping * p) / vessel.roll_inertia,
+        -(vessel.pitch_stiffness * pitch + vessel.pitch_damping * q) / vessel.pitch_inertia,
+    ])  # fmt: skip
+    np.testing.assert_allclose(ukf._derivative(X), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_ukf_cholesky_survives_a_covariance_that_rounding_made_singular():
+    P = np.ones((3, 3))  # positive semi-definite, not definite
+    root = _cholesky(P)
+    np.testing.assert_array_equal(root, np.tril(root))
+    np.testing.assert_allclose(root @ root.T, P, atol=1e-8)
+    with pytest.raises(np.linalg.LinAlgError):
+        _cholesky(-np.eye(3))
