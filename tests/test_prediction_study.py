@@ -69,3 +69,23 @@ def test_sideslip_measures_a_steady_crab_and_its_correction_removes_it():
     slip = sideslip(log)
     assert abs(slip.median_deg - 12.0) < 0.5 and slip.spread_deg < 0.5
     assert abs(sideslip(with_heading_offset(log, slip.median_deg)).median_deg) < 0.5
+
+
+def test_realdata_study_scores_a_log_and_every_thins_the_issue_times(tmp_path):
+    import numpy as np
+
+    from curvitrack.io.poselog import PoseLog, write_pose_log
+    from curvitrack.studies.realdata_study import run_realdata_study
+
+    t = np.arange(0.0, 40.0, 0.2)
+    angle = 0.1 * t
+    log = PoseLog(t=t, x=15 * np.sin(angle), y=15 - 15 * np.cos(angle), z=0 * t, heading=angle)
+    path = tmp_path / "circle.csv"
+    write_pose_log(path, log)
+    every_row, thinned = (
+        run_realdata_study([path], [1.0], warmup_s=5.0, every_s=every, methods=("curvitrack",))
+        for every in (0.0, 1.0)
+    )
+    counts = [r["circle"]["stats"]["curvitrack"][1.0].count for r in (every_row, thinned)]
+    assert counts[0] > 4 * counts[1] > 0
+    assert every_row["circle"]["stats"]["curvitrack"][1.0].mean < 0.5

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
+from tqdm import tqdm
 
 from curvitrack.errors import InputError
 from curvitrack.geometry import angle_difference
@@ -129,12 +130,16 @@ def score_log(
 def run_realdata_study(
     logs: list[Path], horizons, warmup_s: float, every_s: float = 0.0, methods=tuple(METHODS)
 ) -> dict[str, dict]:
-    """log name -> {"sideslip": Sideslip, "stats": method -> horizon -> ErrorStats}."""
+    """log name -> {"sideslip": Sideslip, "stats": method -> horizon -> ErrorStats}.
+
+    ``every_s`` thins the scored issue times (see :func:`run_predictions`); a progress bar counts
+    the logs (on stderr).
+    """
     out = {}
-    for path in logs:
+    for path in tqdm(logs, desc="real logs", unit="log", disable=len(logs) < 2):
         log = read_pose_log(path)
         out[path.stem] = {
             "sideslip": sideslip(log),
-            "stats": score_log(log, methods, horizons, warmup_s),
+            "stats": score_log(log, methods, horizons, warmup_s, every_s),
         }
     return out
