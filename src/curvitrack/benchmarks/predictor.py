@@ -4,12 +4,17 @@ Synthetic input: AprilTag poses at 30 Hz of a vessel on a 20 m circle at 4 m/s. 
 the median over ``--repeats`` runs of the mean time of ``--calls`` calls (one core, this machine).
 Targets (issue): CurviTrack update <= 20 us and 1 s prediction at 0.01 s steps <= 100 us;
 UKF3D update <= 300 us.
+
+The machine's load average is printed with the figures: on a shared machine a busy neighbour
+can double them (this 2-core one gave the same CurviTrack update 13 us in one run and 27 us in
+the next), so compare runs at similar load.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import time
 
 import click
@@ -92,13 +97,17 @@ def predictor(calls: int, repeats: int, as_json: bool) -> None:
             json.dumps(
                 {
                     "microseconds": results,
+                    "load_average": os.getloadavg()[0],
                     "targets_us": {f"{m}.{k}": v for (m, k), v in TARGETS_US.items()},
                 },
                 indent=2,
             )
         )
         return
-    click.echo(f"median of {repeats} runs x {calls} calls, microseconds per call (one core)")
+    click.echo(
+        f"median of {repeats} runs x {calls} calls, microseconds per call (one core; load "
+        f"average {os.getloadavg()[0]:.1f})"
+    )
     click.echo(f"{'':12s}" + "".join(f"{name:>12s}" for name in results))
     for kind, label in (("update", "update"), ("predict_1s", "predict 1 s")):
         cells = []
