@@ -54,8 +54,8 @@ class LinearPredictor(Predictor):
         self._rate_index = np.array(rates)
         self._pose_blocks = (_block(pose, pose), _block(pose, rates), _block(rates, rates))
         step_noise = self._noise_rate * config.prediction_step_s
-        self._step_noise_pp = step_noise[_block(pose, pose)]
-        self._step_noise_vv = step_noise[_block(rates, rates)]
+        self._step_noise_pp = step_noise[self._pose_blocks[0]]
+        self._step_noise_vv = step_noise[self._pose_blocks[2]]
         self._cached_dt = -1.0
         self._A = self._Q = None
         rows = {
