@@ -89,3 +89,28 @@ def test_realdata_study_scores_a_log_and_every_thins_the_issue_times(tmp_path):
     counts = [r["circle"]["stats"]["curvitrack"][1.0].count for r in (every_row, thinned)]
     assert counts[0] > 4 * counts[1] > 0
     assert every_row["circle"]["stats"]["curvitrack"][1.0].mean < 0.5
+
+
+def test_rounded_positions_count_as_noise_and_lengthen_the_course_chords():
+    import numpy as np
+
+    from curvitrack.io.poselog import PoseLog
+    from curvitrack.studies.realdata_study import estimate_pose_noise, sideslip
+
+    t = np.arange(0.0, 200.0, 0.1)
+    angle = 0.01 * t
+    x, y = 800 * np.sin(angle), 800 - 800 * np.cos(angle)  # 8 m/s on an 800 m circle
+    step = 10.0
+    log = PoseLog(
+        t=t,
+        x=np.round(x / step) * step,
+        y=np.round(y / step) * step,
+        z=0 * t,
+        heading=angle,
+        extras={"position_resolution": np.full(len(t), step)},
+    )
+    assert estimate_pose_noise(log).position_std >= step / np.sqrt(12.0) - 1e-9
+    slip = sideslip(log)
+    assert abs(slip.median_deg) < 1.0 and slip.p90_abs_deg < 3.0
+    unmarked = PoseLog(t=log.t, x=log.x, y=log.y, z=log.z, heading=log.heading)
+    assert estimate_pose_noise(unmarked).position_std < 0.01  # the staircase hides its rounding

@@ -22,9 +22,21 @@ import click
     show_default=True,
     help="Score at most one prediction per EVERY seconds (0: every row) [s].",
 )
+@click.option(
+    "--lateral-drag",
+    type=float,
+    default=None,
+    help="CurviTrack's Ky/m [1/s] for this vessel instead of the tuned default (a USV's); "
+    "e.g. from the hull's sway damping Yv / (m + m_y), docs/prediction.md.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def realdata(
-    logs: tuple[Path, ...], horizons: str, warmup: float, every: float, as_json: bool
+    logs: tuple[Path, ...],
+    horizons: str,
+    warmup: float,
+    every: float,
+    lateral_drag: float | None,
+    as_json: bool,
 ) -> None:
     """Score curvitrack, lkf12, ukf3d on pose LOGS (from import-nmea / import-log).
 
@@ -38,7 +50,11 @@ def realdata(
     h = parse_horizons(horizons)
     warmup = require_finite("--warmup", warmup, non_negative=True)
     every = require_finite("--every", every, non_negative=True)
-    results = run_realdata_study(list(logs), h, warmup, every)
+    overrides = {}
+    if lateral_drag is not None:
+        ky = require_finite("--lateral-drag", lateral_drag, non_negative=True)
+        overrides["curvitrack"] = {"lateral_drag_per_s": ky}
+    results = run_realdata_study(list(logs), h, warmup, every, overrides=overrides)
     if as_json:
         click.echo(
             json.dumps(
@@ -74,4 +90,5 @@ def realdata(
         "cells: mean xy error [m]; each method on the pose log alone; warm-up "
         f"{warmup:g} s; scored every {every:g} s; "
         "curvitrack-crab: heading corrected by the median sideslip"
+        + (f"; curvitrack Ky/m = {lateral_drag:g} 1/s" if lateral_drag is not None else "")
     )

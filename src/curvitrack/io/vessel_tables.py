@@ -19,7 +19,10 @@ Formats (docs/real-data.md):
   after 1000 s step by 10 s) although the sampling is uniform (~7.4 Hz). ``repeated_time``:
   ``skip`` drops and counts repeated times; ``uniform`` rebuilds t = t0 + k dt (dt from a
   least-squares fit) after checking that every printed time is the rounding of its rebuilt one;
-  ``auto`` (default) uses ``uniform`` when that check passes, else ``skip``.
+  ``auto`` (default) uses ``uniform`` when that check passes, else ``skip``. The positions have
+  the same 3 digits (1 m steps beyond 100 m from the start, 10 m beyond 1 km): the extra column
+  ``position_resolution`` [m] gives each row's print step, so that a user of the log (e.g.
+  :func:`curvitrack.studies.realdata_study.estimate_pose_noise`) can count the rounding as noise.
 """
 
 from __future__ import annotations
@@ -186,6 +189,9 @@ def read_kvlcc2(path: str | Path, *, repeated_time: RepeatedTime = "auto") -> Ve
             "sway": table["v"][keep],
             "heading_rate": -np.deg2rad(table["r"][keep]),
             "roll": np.deg2rad(table["phi"][keep]),
+            "position_resolution": np.maximum(
+                _print_resolution(table["x0"][keep]), _print_resolution(table["y0"][keep])
+            ),
         },
         skipped=report,
     )

@@ -52,9 +52,25 @@ def course_over_ground(log: PoseLog, span_s: float = 1.0) -> tuple[NDArray, NDAr
     return np.arctan2(vy, vx), np.hypot(vx, vy)
 
 
+#: Chords for the course over ground are at least this many position print steps long [-], so
+#: that rounded positions (KVLCC2: 10 m steps) give the course within ~3 deg.
+CHORD_PER_RESOLUTION = 20.0
+
+
 def sideslip(log: PoseLog, min_speed: float = 0.5) -> Sideslip:
-    """Statistics of the sideslip angle where the speed over ground exceeds ``min_speed`` [m/s]."""
-    course, speed = course_over_ground(log)
+    """Statistics of the sideslip angle where the speed over ground exceeds ``min_speed`` [m/s].
+
+    The course comes from 1 s chords, longer where the log says its positions are rounded
+    (``position_resolution`` column): at least :data:`CHORD_PER_RESOLUTION` print steps.
+    """
+    span = 1.0
+    resolution = log.extras.get("position_resolution")
+    if resolution is not None:
+        _, speed = course_over_ground(log)
+        typical = float(np.median(speed[speed > min_speed])) if np.any(speed > min_speed) else 0.0
+        if typical > 0.0:
+            span = max(span, CHORD_PER_RESOLUTION * float(np.median(resolution)) / typical)
+    course, speed = course_over_ground(log, span)
     beta = np.degrees(np.asarray(angle_difference(course, log.heading)))[speed > min_speed]
     if len(beta) == 0:
         return Sideslip(math.nan, math.nan, math.nan, 0)
@@ -83,7 +99,9 @@ def estimate_pose_noise(log: PoseLog) -> PoseNoise:
     For white noise sigma on a smooth track, ``p(i+1) - 2 p(i) + p(i-1)`` has the std
     ``sqrt(6) sigma``; the median absolute value (x 1.4826 for a normal std) is robust to
     manoeuvres, and the track's own acceleration can only make the estimate larger. Every method
-    gets this same noise instead of the AprilTag defaults (1 cm), which no GNSS log meets.
+    gets this same noise instead of the AprilTag defaults (1 cm), which no GNSS log meets. A log
+    with a ``position_resolution`` column [m] (printed positions rounded to that step) gets at
+    least the RMS rounding noise.
     """
 
     def sigma(values: NDArray) -> float:
@@ -92,6 +110,11 @@ def estimate_pose_noise(log: PoseLog) -> PoseNoise:
 
     heading = np.unwrap(log.heading)
     position = max(sigma(log.x), sigma(log.y), 1e-3)
+    resolution = log.extras.get("position_resolution")
+    if resolution is not None:
+        # Rounding to a step q is uniform noise of std q / sqrt(12); a staircase of flat runs has
+        # zero second differences, so the estimate above cannot see it (KVLCC2: 1-10 m steps).
+        position = max(position, float(np.sqrt(np.mean(resolution**2) / 12.0)))
     return PoseNoise(
         position_std=position,
         z_std=max(sigma(log.z), 1e-3),
@@ -100,22 +123,34 @@ def estimate_pose_noise(log: PoseLog) -> PoseNoise:
 
 
 def score_log(
-    log: PoseLog, methods, horizons, warmup_s: float, every_s: float = 0.0
+    log: PoseLog,
+    methods,
+    horizons,
+    warmup_s: float,
+    every_s: float = 0.0,
+    overrides: dict[str, dict] | None = None,
 ) -> dict[str, dict[float, ErrorStats]]:
-    """Each method on the pose log alone; plus ``curvitrack-crab`` (steady sideslip removed)."""
+    """Each method on the pose log alone; plus ``curvitrack-crab`` (steady sideslip removed).
+
+    ``overrides`` maps a method to config fields replacing its tuned defaults (e.g. a vessel's
+    own ``lateral_drag_per_s`` for CurviTrack); ``curvitrack-crab`` takes CurviTrack's.
+    """
     results = {}
+    overrides = overrides or {}
     noise = MeasurementNoise(apriltag=estimate_pose_noise(log))
+
+    def config(method: str):
+        return method_config(method, ("apriltag",), noise=noise, **overrides.get(method, {}))
+
     for method in methods:
-        predictor = make_predictor(method, method_config(method, ("apriltag",), noise=noise))
+        predictor = make_predictor(method, config(method))
         results[method] = evaluate(
             predictor, pose_measurements(log), log, horizons, warmup_s=warmup_s, every_s=every_s
         )
     slip = sideslip(log)
     if "curvitrack" in methods and slip.samples:
         corrected = with_heading_offset(log, slip.median_deg)
-        predictor = make_predictor(
-            "curvitrack", method_config("curvitrack", ("apriltag",), noise=noise)
-        )
+        predictor = make_predictor("curvitrack", config("curvitrack"))
         results["curvitrack-crab"] = evaluate(
             predictor,
             pose_measurements(corrected),
@@ -128,18 +163,23 @@ def score_log(
 
 
 def run_realdata_study(
-    logs: list[Path], horizons, warmup_s: float, every_s: float = 0.0, methods=tuple(METHODS)
+    logs: list[Path],
+    horizons,
+    warmup_s: float,
+    every_s: float = 0.0,
+    methods=tuple(METHODS),
+    overrides: dict[str, dict] | None = None,
 ) -> dict[str, dict]:
     """log name -> {"sideslip": Sideslip, "stats": method -> horizon -> ErrorStats}.
 
-    ``every_s`` thins the scored issue times (see :func:`run_predictions`); a progress bar counts
-    the logs (on stderr).
+    ``every_s`` thins the scored issue times (see :func:`run_predictions`); ``overrides`` as in
+    :func:`score_log`; a progress bar counts the logs (on stderr).
     """
     out = {}
     for path in tqdm(logs, desc="real logs", unit="log", disable=len(logs) < 2):
         log = read_pose_log(path)
         out[path.stem] = {
             "sideslip": sideslip(log),
-            "stats": score_log(log, methods, horizons, warmup_s, every_s),
+            "stats": score_log(log, methods, horizons, warmup_s, every_s, overrides),
         }
     return out
