@@ -25,6 +25,8 @@ reference across +-pi turns the short way. ``u_{-1}`` is the first input of the 
 
 from __future__ import annotations
 
+import itertools
+import math
 import time
 from dataclasses import dataclass
 
@@ -54,7 +56,7 @@ from curvitrack.control.uav_model import (
     TripleIntegratorModel,
 )
 from curvitrack.errors import InputError
-from curvitrack.geometry import angle_difference
+from curvitrack.geometry import wrap_to_pi
 
 _Z_AXIS = AXES.index("z")
 _HEADING = POSITION[AXES.index("heading")]
@@ -66,10 +68,17 @@ RELAXED = "relaxed"
 @dataclass
 class _AxisGroup:
     """Axes solved as one QP (one axis, or all four: the condensed QP) by a hard and a soft
-    backend; the stacked constant rows, and the stacked Hessian currently in the hard backend."""
+    backend; the stacked constant rows, and the stacked Hessian currently in the hard backend
+    (owned: the z block is updated in place)."""
 
     axes: tuple[int, ...]
+    block: slice  # the group's axes (consecutive) as rows of the per-axis arrays
+    z_block: slice | None  # the z axis' jerks in the stacked variables; None without z
     name: str
+    # The hard QP's f, lower and upper (stacked): views of LandingMPC's per-solve buffers.
+    linear: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
     hard_stack: BlockDiagonal
     soft_stack: BlockDiagonal
     hard_rows: NDArray[np.float64]
@@ -116,6 +125,12 @@ class MPCResult:
         return self.status.startswith("fallback")
 
 
+def _all_finite(array: NDArray[np.float64]) -> bool:
+    """Whether every entry is finite. Fast path: the sum of squares is finite; it also overflows
+    for entries beyond ~1e154, so only then are the entries checked one by one."""
+    return math.isfinite(np.vdot(array, array)) or bool(np.isfinite(array).all())
+
+
 def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
     """``value`` as a float array of ``shape``; a ValueError names the argument and a bad index."""
     try:
@@ -124,7 +139,7 @@ def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.f
         raise InputError(f"{name} must be a numeric array of shape {shape}") from None
     if array.shape != shape:
         raise InputError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.isfinite(array).all():
+    if not _all_finite(array):
         index = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
         shown = index[0] if len(index) == 1 else index
         raise InputError(f"{name}[{shown}] must be finite, got {array[index]}")
@@ -134,8 +149,10 @@ def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.f
 def unwrap_headings(start: float, headings: NDArray[np.float64]) -> NDArray[np.float64]:
     """Headings [rad] shifted by multiples of 2 pi into a continuous sequence that begins within
     pi of ``start`` (each step the short way round)."""
-    previous = np.concatenate(([start], headings[:-1]))
-    return start + np.cumsum(angle_difference(headings, previous))
+    steps = np.empty_like(headings)
+    np.subtract(headings[:1], start, out=steps[:1])
+    np.subtract(headings[1:], headings[:-1], out=steps[1:])
+    return start + wrap_to_pi(steps).cumsum()
 
 
 def reference_from_prediction(
@@ -203,41 +220,69 @@ class LandingMPC:
         # Flattened in (step, order) order: free = phi @ s_0 and forced = gamma @ U, both (3 Mp,).
         self._phi = prediction.phi.reshape(mp * AXIS_ORDER, AXIS_ORDER)
         self._gamma = prediction.gamma.reshape(mp * AXIS_ORDER, mc)
-        self._gamma_p, self._gamma_v = prediction.gamma[:, 0, :], prediction.gamma[:, 1, :]
-        self._first = prediction.first
-        # Index maps between the state layout (Mp, 12) and the per-axis layout (4, 3 Mp).
+        self._phi_t = self._phi.T.copy()
+        # Position and speed rows (Mp, Mc), contiguous for the per-solve products.
+        self._gamma_p = np.ascontiguousarray(prediction.gamma[:, 0, :])
+        self._gamma_v = np.ascontiguousarray(prediction.gamma[:, 1, :])
+        # Index maps between the state layout (Mp, 12) and the per-axis layout (4, 3 Mp), and the
+        # per-axis entries of the speeds and accelerations as (axis, v | a, step).
         step, axis, order = np.meshgrid(
             np.arange(mp), np.arange(N_AXES), np.arange(AXIS_ORDER), indexing="ij"
         )
         self._to_states = (axis * mp * AXIS_ORDER + step * AXIS_ORDER + order).ravel()
         self._to_axes = np.argsort(self._to_states)
+        self._va_entries = self._to_states.reshape(mp, N_AXES, AXIS_ORDER)[:, :, 1:].transpose(
+            1, 2, 0
+        )
+        self._frees = np.empty((N_AXES, mp * AXIS_ORDER))  # per-solve buffers, per-axis layout
+        self._residual = np.empty((N_AXES, mp * AXIS_ORDER))
         self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
-        self._state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1).ravel()
+        # |x_m| and |u_k| bounds of every predicted state (Mp, 12) and input (Mc, 4), for
+        # _violation (full arrays: cheaper than broadcasting rows).
+        state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1).ravel()
+        self._state_limits = np.tile(state_limits, (mp, 1))
+        self._input_limits = np.tile(self._jerk, (mc, 1))
         weights = cfg.state_weights.per_axis()
         self._changes = cfg.input_change_weights.per_axis()
+        self._two_changes = 2.0 * self._changes  # f_0 has -2 T u_prev (the first input change)
         dd = prediction.difference.T @ prediction.difference
-        # J1 per axis: 0.5 U' H U + f' U with f = gradients[a] @ (free - ref) - 2 T_a u_prev e_0.
+        # J1 per axis: 0.5 U' H U + f' U with f = G_a @ (free - ref) - 2 T_a u_prev e_0,
+        # G_a = 2 Gamma' W_a. Consecutive axes with equal weights (x, y and z by default) share
+        # one G: (axes, G) pairs, less memory for every solve to read.
         self._hessians = np.empty((N_AXES, mc, mc))
-        self._gradients = np.empty((N_AXES, mc, mp * AXIS_ORDER))
         for axis in range(N_AXES):
             w = np.tile(weights[axis], mp)
             self._hessians[axis] = (
                 2.0 * (self._gamma.T * w) @ self._gamma + 2.0 * self._changes[axis] * dd
             )
-            self._gradients[axis] = 2.0 * self._gamma.T * w
+        self._gradients: list[tuple[slice, NDArray[np.float64]]] = []
+        for _, run in itertools.groupby(range(N_AXES), key=lambda axis: tuple(weights[axis])):
+            axes = list(run)
+            w = np.tile(weights[axes[0]], mp)
+            gradient = np.ascontiguousarray(2.0 * self._gamma.T * w)
+            self._gradients.append((slice(axes[0], axes[-1] + 1), gradient))
         self._linear = np.empty((N_AXES, mc))
         self._qp_time_s = 0.0  # time inside the QP backends during the current solve [s]
         # Hard QP: bounds on the jerks, then rows [G_v; G_a] U within +-limit - free response.
         self._hard_rows = np.vstack((self._gamma_v, prediction.gamma[:, 2, :]))
-        self._hard_limits = np.concatenate(
+        self._row_limits = np.stack(  # (axis, speed | acceleration, step)
             (np.repeat(self._speed[:, None], mp, 1), np.repeat(self._acc[:, None], mp, 1)), 1
         )
-        self._hard_lower = np.concatenate(
-            (np.repeat(-self._jerk[:, None], mc, 1), -self._hard_limits), 1
-        )
-        self._hard_upper = np.concatenate(
-            (np.repeat(self._jerk[:, None], mc, 1), self._hard_limits), 1
-        )
+        self._row_lower_limits = -self._row_limits
+        # The hard QPs' bounds as the backends take them, one row per axis group: the group's
+        # jerk bounds, then its rows (BlockDiagonal order). _row_lower/_row_upper view the rows
+        # as (axis, v | a, step) for _hard_bounds; the jerk bounds are constant.
+        group_size = 1 if cfg.split_axes else N_AXES
+        n_groups = N_AXES // group_size
+        jerks = group_size * mc
+        self._hard_lower = np.empty((n_groups, group_size * (mc + 2 * mp)))
+        self._hard_upper = np.empty_like(self._hard_lower)
+        for bounds, sign in ((self._hard_lower, -1.0), (self._hard_upper, 1.0)):
+            np.reshape(bounds[:, :jerks], (N_AXES, mc), copy=False)[:] = sign * self._jerk[:, None]
+        self._row_lower = np.reshape(self._hard_lower[:, jerks:], (N_AXES, 2, mp), copy=False)
+        self._row_upper = np.reshape(self._hard_upper[:, jerks:], (N_AXES, 2, mp), copy=False)
+        self._zero_weights = np.zeros(mp)  # 2 alpha_L f with J2 off (never written)
+        self._weighted_gamma_v = np.empty((mp, mc)).T  # G_v' diag(2 alpha_L f), (Mc, Mp)
         # Soft QP (only when the hard one is infeasible): slacks s_v, s_a >= 0 relax the rows.
         soft = cfg.soft_constraints
         self._soft_rows = np.zeros((4 * mp, mc + _N_SLACK))
@@ -253,20 +298,38 @@ class LandingMPC:
             self._soft_rows[block * mp : (block + 1) * mp, mc + slack] = -1.0
         self._soft_penalty_hessian = np.eye(_N_SLACK) * soft.quadratic_weight
         self._soft_penalty_linear = np.full(_N_SLACK, soft.linear_weight)
-        split = [(axis,) for axis in range(N_AXES)]
+        linear_by_group = np.reshape(self._linear, (n_groups, jerks), copy=False)
         self._groups = [
-            self._group(axes) for axes in (split if cfg.split_axes else [tuple(range(N_AXES))])
+            self._group(
+                tuple(range(i * group_size, (i + 1) * group_size)),
+                linear_by_group[i],
+                self._hard_lower[i],
+                self._hard_upper[i],
+            )
+            for i in range(n_groups)
         ]
         self.reset()
 
-    def _group(self, axes: tuple[int, ...]) -> _AxisGroup:
+    def _group(
+        self,
+        axes: tuple[int, ...],
+        linear: NDArray[np.float64],
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+    ) -> _AxisGroup:
         k, mp, mc = len(axes), self._mp, self._mc
         hard_stack = BlockDiagonal([mc] * k, [2 * mp] * k)
         soft_stack = BlockDiagonal([mc + _N_SLACK] * k, [4 * mp] * k)
         names = ", ".join(AXES[axis] for axis in axes)
+        z = axes.index(_Z_AXIS) if _Z_AXIS in axes else None
         return _AxisGroup(
             axes=axes,
+            block=slice(axes[0], axes[-1] + 1),
+            z_block=None if z is None else slice(z * mc, (z + 1) * mc),
             name=f"axis {names}" if k == 1 else f"the condensed QP ({names})",
+            linear=linear,
+            lower=lower,
+            upper=upper,
             hard_stack=hard_stack,
             soft_stack=soft_stack,
             hard_rows=hard_stack.matrix([self._hard_rows] * k),
@@ -276,31 +339,33 @@ class LandingMPC:
     # ----------------------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the previous solution: zero previous input, cold solvers."""
-        self._previous_input = np.zeros(N_INPUTS)
-        self._previous_inputs = np.zeros((self._mc, N_INPUTS))
+        self._previous_inputs = np.zeros((self._mc, N_INPUTS))  # u_{-1} is the first row
         # 2 alpha_L f (Mp,) in the z Hessian the backends hold (zeros: J2 off), and that Hessian.
-        self._z_weights = np.zeros(self._mp)
+        self._z_weights = self._zero_weights
         self._z_hessian = self._hessians[_Z_AXIS]
+        # The backends are set up with the problem of a zero free response and zero f.
         zero_frees = np.zeros((N_AXES, self._mp * AXIS_ORDER))
         self._hard_bounds(zero_frees)
+        self._linear.fill(0.0)
         for group in self._groups:
-            group.hessian = group.hard_stack.matrix([self._hessians[axis] for axis in group.axes])
+            hessians = [self._hessians[axis] for axis in group.axes]
+            group.hessian = np.array(group.hard_stack.matrix(hessians))
             group.hard, group.soft = self._make_backend(), self._make_backend()
-            group.hard.setup(self._hard_problem(group, np.zeros((N_AXES, self._mc))))
-            group.soft.setup(self._soft_problem(group, zero_frees, np.zeros((N_AXES, self._mc))))
+            group.hard.setup(
+                QPProblem(group.hessian, group.linear, group.hard_rows, group.lower, group.upper)
+            )
+            group.soft.setup(self._soft_problem(group, zero_frees, self._linear))
 
     def set_previous_solution(self, inputs: ArrayLike) -> None:
         """Take ``inputs`` (Mc, 4) [m/s^3, rad/s^3] as the previous solution: the next ``solve``
         starts the input-change cost from ``inputs[0]`` and freezes J2's f on their rollout.
         Warm starts are kept. Lets another instance pose exactly the problem this one solves."""
-        inputs = _finite("inputs", inputs, (self._mc, N_INPUTS))
-        self._previous_input = inputs[0].copy()
-        self._previous_inputs = inputs.copy()
+        self._previous_inputs = _finite("inputs", inputs, (self._mc, N_INPUTS)).copy()
 
     @property
     def previous_input(self) -> NDArray[np.float64]:
         """(4,) the u_{-1} that the next ``solve`` (and ``cost`` by default) starts from."""
-        return self._previous_input.copy()
+        return self._previous_inputs[0].copy()
 
     def reference_from_prediction(
         self,
@@ -337,9 +402,9 @@ class LandingMPC:
         """
         start = time.perf_counter()
         state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
-        previous_input = self._previous_input.copy()
+        previous_input = self._previous_inputs[0].copy()
         # Free responses of all axes, (N_AXES, 3 Mp) in (step, order) order.
-        frees = (self._phi @ state.reshape(N_AXES, AXIS_ORDER).T).T
+        frees = np.matmul(state.reshape(N_AXES, AXIS_ORDER), self._phi_t, out=self._frees)
         self._qp_time_s = 0.0
         try:
             inputs, status = self._solve_axes(frees, reference, deck, previous_input)
@@ -352,13 +417,12 @@ class LandingMPC:
         states = self._predict(frees, inputs)
         violation = self._violation(states, inputs)
         if not status.startswith("fallback"):
-            self._previous_input = inputs[0].copy()
             self._previous_inputs = inputs.copy()
         look = states[self.config.command_lookahead_steps - 1]
         return MPCResult(
             inputs=inputs,
             states=states,
-            velocity_command=look[VELOCITY[:3]].copy(),
+            velocity_command=look[VELOCITY[:3]],  # a copy (index array)
             heading_rate_command=float(look[VELOCITY[3]]),
             status=status,
             solve_time_s=time.perf_counter() - start,
@@ -384,7 +448,7 @@ class LandingMPC:
         state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
         inputs = _finite("inputs", inputs, (self._mc, N_INPUTS))
         u_prev = (
-            self._previous_input
+            self._previous_inputs[0]
             if previous_input is None
             else _finite("previous_input", previous_input, (N_INPUTS,))
         )
@@ -409,26 +473,15 @@ class LandingMPC:
         return OsqpBackend(cfg.osqp_eps, cfg.solver_time_limit_s)
 
     def _hard_bounds(self, frees: NDArray[np.float64]) -> None:
-        """Fill the hard QPs' bounds (all axes) for the free responses (4, 3 Mp)."""
-        mc = self._mc
-        free_va = np.concatenate((frees[:, 1::AXIS_ORDER], frees[:, 2::AXIS_ORDER]), axis=1)
-        np.subtract(-self._hard_limits, free_va, out=self._hard_lower[:, mc:])
-        np.subtract(self._hard_limits, free_va, out=self._hard_upper[:, mc:])
+        """Fill the hard QPs' row bounds (all axes), ``-limit - free <= G U <= limit - free``,
+        for the free responses (4, 3 Mp)."""
+        free_va = frees.take(self._va_entries)  # (axis, v | a, step)
+        np.subtract(self._row_lower_limits, free_va, out=self._row_lower)
+        np.subtract(self._row_limits, free_va, out=self._row_upper)
 
     def _axis_hessian(self, axis: int) -> NDArray[np.float64]:
         """The J1 (+ J2 for z) Hessian of one axis as the hard backends currently hold it."""
         return self._z_hessian if axis == _Z_AXIS else self._hessians[axis]
-
-    def _hard_problem(self, group: _AxisGroup, linear: NDArray[np.float64]) -> QPProblem:
-        """The group's hard QP: the axis QPs (jerk bounds, speed/acc rows) stacked."""
-        stack = group.hard_stack
-        return QPProblem(
-            group.hessian,
-            stack.vector([linear[axis] for axis in group.axes]),
-            group.hard_rows,
-            stack.bounds([self._hard_lower[axis] for axis in group.axes]),
-            stack.bounds([self._hard_upper[axis] for axis in group.axes]),
-        )
 
     def _soft_problem(
         self, group: _AxisGroup, frees: NDArray[np.float64], linear: NDArray[np.float64]
@@ -490,25 +543,22 @@ class LandingMPC:
         """Solve each axis group's QP: the hard one, and the soft one where the hard is
         infeasible."""
         mc = self._mc
-        residual = frees - reference.ravel()[self._to_axes].reshape(N_AXES, -1)
-        linear = self._linear
-        linear[:] = np.matmul(self._gradients, residual[:, :, None])[:, :, 0]
-        linear[:, 0] -= 2.0 * self._changes * previous_input
+        residual, linear = self._residual, self._linear
+        np.subtract(frees, reference.take(self._to_axes).reshape(N_AXES, -1), out=residual)
+        for axes, gradient in self._gradients:
+            np.matmul(gradient, residual[axes, :, None], out=linear[axes, :, None])
+        linear[:, 0] -= self._two_changes * previous_input
         self._hard_bounds(frees)
         z_changed = self._landing_terms(frees[_Z_AXIS], deck)
         inputs = np.empty((mc, N_INPUTS))
         status = OPTIMAL
         for group in self._groups:
-            update_hessian = z_changed and _Z_AXIS in group.axes
-            if update_hessian:
-                group.hessian = group.hard_stack.matrix(
-                    [self._axis_hessian(axis) for axis in group.axes]
-                )
-            hard = self._hard_problem(group, linear)
+            hessian = None
+            if z_changed and group.z_block is not None:
+                hessian = group.hessian
+                hessian[group.z_block, group.z_block] = self._z_hessian
             qp_start = time.perf_counter()
-            group.hard.update(
-                hard.f, hard.lower, hard.upper, group.hessian if update_hessian else None
-            )
+            group.hard.update(group.linear, group.lower, group.upper, hessian)
             solution = group.hard.solve()
             self._qp_time_s += time.perf_counter() - qp_start
             if solution.infeasible:
@@ -520,10 +570,9 @@ class LandingMPC:
                 status = RELAXED
             if solution.status != OPTIMAL:
                 return None, f"{solution.status} on {group.name}"
-            stride = solution.x.size // len(group.axes)  # Mc, or Mc + 2 with the slacks
-            parts = solution.x.reshape(len(group.axes), stride)
-            inputs[:, list(group.axes)] = parts[:, :mc].T
-        if not np.isfinite(inputs).all():
+            # Per axis Mc jerks, or Mc jerks and the two slacks.
+            inputs.T[group.block] = solution.x.reshape(len(group.axes), -1)[:, :mc]
+        if not _all_finite(inputs):
             return None, "non-finite solver output"
         return inputs, status
 
@@ -540,7 +589,7 @@ class LandingMPC:
         f_z += 2 G_v' diag(alpha_L f) (free_v - vz_deck)  [G_v: velocity rows of the prediction].
         f is taken as 0 (J2 off) while it is below ``landing_weight_floor`` at every step; the
         Hessian is rebuilt only when 2 alpha_L f differs from the one the backends hold."""
-        w = np.zeros(self._mp)
+        w = self._zero_weights
         if deck is not None:
             deck_z, deck_vz = deck
             free_p, free_v = free[0::AXIS_ORDER], free[1::AXIS_ORDER]
@@ -548,12 +597,13 @@ class LandingMPC:
             f = landing_weight(heights, self.config.landing)
             if f.max() >= self.config.landing_weight_floor:
                 w = 2.0 * self.config.landing.alpha_l * f
-                self._linear[_Z_AXIS] += (self._gamma_v.T * w) @ (free_v - deck_vz)
-        if np.array_equal(w, self._z_weights):
+                weighted = np.multiply(self._gamma_v.T, w, out=self._weighted_gamma_v)
+                self._linear[_Z_AXIS] += weighted @ (free_v - deck_vz)
+        if w is self._z_weights or (w == self._z_weights).all():
             return False
         self._z_weights = w
         self._z_hessian = (
-            self._hessians[_Z_AXIS] + (self._gamma_v.T * w) @ self._gamma_v
+            self._hessians[_Z_AXIS] + self._weighted_gamma_v @ self._gamma_v
             if w.any()
             else self._hessians[_Z_AXIS]
         )
@@ -564,16 +614,12 @@ class LandingMPC:
     ) -> NDArray[np.float64]:
         """Predicted states (Mp, 12) of the jerks ``inputs`` (Mc, 4) from the free responses."""
         forced = frees + (self._gamma @ inputs).T
-        return (
-            forced.reshape(N_AXES, self._mp, AXIS_ORDER)
-            .transpose(1, 0, 2)
-            .reshape(self._mp, N_STATES)
-        )
+        return forced.take(self._to_states).reshape(self._mp, N_STATES)
 
     def _violation(self, states: NDArray[np.float64], inputs: NDArray[np.float64]) -> float:
         return max(
             float((np.abs(states) - self._state_limits).max()),
-            float((np.abs(inputs) - self._jerk).max()),
+            float((np.abs(inputs) - self._input_limits).max()),
             0.0,
         )
 
