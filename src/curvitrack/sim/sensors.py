@@ -246,7 +246,26 @@ class UvdarSensor(PoseSensor):
         super().__init__(config or UvdarConfig(), rng or np.random.default_rng())
 
 
-class GnssSensor:
+class _CommunicatedSensor:
+    """A vessel-side sensor sent to the UAV with latency: ``measure_many`` gives a
+    :class:`SensorLog`; ``measure`` one sample of it."""
+
+    name: str
+
+    def __init__(self, config, rng: np.random.Generator | None) -> None:
+        self.config = config
+        self.rng = rng or np.random.default_rng()
+
+    def measure_many(self, t: ArrayLike, deck: DeckState) -> SensorLog:
+        raise NotImplementedError
+
+    def measure(self, t: float, deck: DeckState) -> dict[str, float]:
+        """One sample at time ``t`` [s] as column name -> value."""
+        log = self.measure_many([t], deck)
+        return {name: float(values[0]) for name, values in log.columns.items()}
+
+
+class GnssSensor(_CommunicatedSensor):
     """GNSS position of the deck centre, communicated with latency."""
 
     name = "gnss"
@@ -254,8 +273,7 @@ class GnssSensor:
     def __init__(
         self, config: GnssConfig | None = None, rng: np.random.Generator | None = None
     ) -> None:
-        self.config = config or GnssConfig()
-        self.rng = rng or np.random.default_rng()
+        super().__init__(config or GnssConfig(), rng)
 
     def measure_many(self, t: ArrayLike, deck: DeckState) -> SensorLog:
         """One fix per time in ``t`` (N,): ``t,x,y,z,t_received``."""
@@ -277,13 +295,8 @@ class GnssSensor:
             },
         )
 
-    def measure(self, t: float, deck: DeckState) -> dict[str, float]:
-        """One fix at time ``t`` [s] as column name -> value."""
-        log = self.measure_many([t], deck)
-        return {name: float(values[0]) for name, values in log.columns.items()}
 
-
-class ImuSensor:
+class ImuSensor(_CommunicatedSensor):
     """Vessel IMU/AHRS: attitude, angular rates, level-frame linear acceleration, with latency."""
 
     name = "imu"
@@ -291,8 +304,7 @@ class ImuSensor:
     def __init__(
         self, config: ImuConfig | None = None, rng: np.random.Generator | None = None
     ) -> None:
-        self.config = config or ImuConfig()
-        self.rng = rng or np.random.default_rng()
+        super().__init__(config or ImuConfig(), rng)
 
     def measure_many(self, t: ArrayLike, deck: DeckState) -> SensorLog:
         """One sample per time in ``t`` (N,), columns of ``imu.csv`` (docs/sensors.md)."""
@@ -318,11 +330,6 @@ class ImuSensor:
                 "t_received": times + c.latency,
             },
         )
-
-    def measure(self, t: float, deck: DeckState) -> dict[str, float]:
-        """One sample at time ``t`` [s] as column name -> value."""
-        log = self.measure_many([t], deck)
-        return {name: float(values[0]) for name, values in log.columns.items()}
 
 
 class TruthSampler:
