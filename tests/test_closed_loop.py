@@ -37,6 +37,15 @@ def test_landing_on_a_calm_straight_run_succeeds():
     assert r.contact.t > 3.0 and r.t[-1] <= r.contact.t
 
 
+def test_a_run_can_start_already_following():
+    config = ChaseConfig(scenario="straight", duration=2.0, speed=4.0, uav_start="following")
+    r = run_chase(config, "curvitrack", seed=2)
+    assert r.mode[1] == "follow"  # over the deck from the first frame
+    assert r.distance.max() < 0.3  # moving with the deck: no catching up
+    ahead = run_chase(config.model_copy(update={"uav_start": "ahead"}), "curvitrack", seed=2)
+    assert ahead.distance[0] > 1.0
+
+
 def test_a_run_is_reproducible_with_its_seed(follow_run):
     config = ChaseConfig(scenario="straight", duration=12.0, sea_state="vrx-task")
     again = run_chase(config, "curvitrack", seed=3)

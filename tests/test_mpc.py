@@ -270,6 +270,32 @@ def test_deck_arguments_come_together_and_are_checked():
         mpc.solve(np.zeros(12), np.zeros((MP, 12)), np.zeros(MP), deck_vz)
 
 
+def test_huge_finite_values_pass_the_finiteness_check_and_inf_does_not():
+    mpc = LandingMPC(MPCConfig(constraints="fast"))
+    huge = np.full((MC, 4), 1e200)  # finite, but its sum of squares overflows
+    mpc.set_previous_solution(huge)
+    np.testing.assert_array_equal(mpc.previous_input, huge[0])
+    huge[3, 2] = -np.inf
+    with pytest.raises(ValueError, match=r"inputs\[\(3, 2\)\] must be finite, got -inf"):
+        mpc.set_previous_solution(huge)
+
+
+def test_results_do_not_share_memory_with_the_next_solve():
+    mpc = LandingMPC(MPCConfig(constraints="fast"))
+    state = np.zeros(12)
+    state[1] = 3.0
+    reference = np.zeros((MP, 12))
+    reference[:, 0] = 10.0
+    first = mpc.solve(state, reference)
+    kept = {name: np.copy(getattr(first, name)) for name in ("inputs", "states", "previous_input")}
+    kept["velocity_command"] = first.velocity_command.copy()
+    reference[:, 0] = -10.0
+    second = mpc.solve(first.states[4], reference)
+    assert not np.allclose(second.inputs, first.inputs)
+    for name, value in kept.items():
+        np.testing.assert_array_equal(getattr(first, name), value)
+
+
 def test_config_names_constraint_sets_and_rejects_unknown_ones():
     assert MPCConfig(constraints="slow").constraints == MRS_CONSTRAINT_SETS["slow"]
     assert MPCConfig().constraints.horizontal.speed == 8.0

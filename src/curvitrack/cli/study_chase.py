@@ -29,6 +29,14 @@ import click
     help="What the 12D LKF fuses: the same AprilTag poses as CurviTrack, or AprilTag, UVDAR, "
     "GNSS and IMU (the paper's baseline setup).",
 )
+@click.option(
+    "--start",
+    type=click.Choice(["ahead", "following"]),
+    default="ahead",
+    show_default=True,
+    help="Where each attempt's UAV starts: hovering ahead of the deck (it must acquire and catch "
+    "it), or already following (above the deck with its velocity; the paper's protocol).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def chase(
@@ -40,6 +48,7 @@ def chase(
     speed: float,
     sea_state: str,
     lkf_sensors: str,
+    start: str,
     as_json: bool,
     no_progress: bool,
 ) -> None:
@@ -64,6 +73,7 @@ def chase(
             "speed": speed,
             "sea_state": sea_state,
             "baseline_sensors": lkf_sensors,
+            "chase": {"uav_start": start},
         },
         source="study options",
     )

@@ -29,6 +29,7 @@ import heapq
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -94,12 +95,19 @@ class ChaseConfig(Config):
         description="time [s] at which a landing is requested (the study draws it at random while "
         "following); None: follow only",
     )
+    uav_start: Literal["ahead", "following"] = Field(
+        "ahead",
+        description="'ahead': the UAV starts hovering at the follow height uav_start_lead ahead "
+        "of the deck and must acquire and catch it; 'following': it starts at the follow height "
+        "above the deck centre with the deck's velocity (the paper's attempts start 'once the UAV "
+        "was following'; from hover, a 5 m/s deck is lost while the UAV accelerates)",
+    )
     uav_start_lead: float | None = Field(
         None,
-        description="the UAV starts hovering at the follow height this far ahead of the deck along "
-        "its heading [m], so that the deck passes below while the UAV speeds up; None: speed^2 / "
-        "(2 a_max), the distance the deck gains while the UAV accelerates at the MPC's horizontal "
-        "acceleration bound to the vessel's speed",
+        description="with uav_start 'ahead': the UAV starts hovering at the follow height this far "
+        "ahead of the deck along its heading [m], so that the deck passes below while the UAV "
+        "speeds up; None: speed^2 / (2 a_max), the distance the deck gains while the UAV "
+        "accelerates at the MPC's horizontal acceleration bound to the vessel's speed",
     )
     sensors: tuple[str, ...] = Field(
         ("apriltag",),
@@ -339,15 +347,18 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
     m = config.mission
     deck0 = vessel.deck()
     s0 = vessel.state
-    lead = config.uav_start_lead
-    if lead is None:
-        lead = config.speed**2 / (2.0 * config.mpc.constraints.horizontal.acceleration)
+    if config.uav_start == "following":
+        lead, start_velocity = 0.0, (*vessel.velocity_world, 0.0)
+    else:
+        lead, start_velocity = config.uav_start_lead, (0.0, 0.0, 0.0)
+        if lead is None:
+            lead = config.speed**2 / (2.0 * config.mpc.constraints.horizontal.acceleration)
     start = (
         s0.x + lead * math.cos(s0.heading),
         s0.y + lead * math.sin(s0.heading),
         deck0.z + m.gear_height + m.follow_height,
     )
-    uav = UAVSimulator(config.uav, config.mpc.constraints, start, vessel.heading)
+    uav = UAVSimulator(config.uav, config.mpc.constraints, start, vessel.heading, start_velocity)
     rangefinder = Rangefinder(config.rangefinder, sensor_rng(seed, "rangefinder"))
     params = vessel.vessel
 

@@ -113,8 +113,10 @@ class Quadrotor:
     Args:
         config: physical parameters.
         position: initial position [m] (3,), world ENU.
-        heading: initial heading [rad]; the vehicle starts level and at rest, rotors at hover
-            thrust (so a hover controller starts without a transient).
+        heading: initial heading [rad]; the vehicle starts level, rotors at hover thrust (so a
+            hover controller starts without a transient).
+        velocity: initial world velocity [m/s] (3,), at rest by default (a start in forward
+            flight: level, so the drag decelerates it until the controller tilts).
     """
 
     def __init__(
@@ -122,6 +124,7 @@ class Quadrotor:
         config: QuadrotorConfig | None = None,
         position: ArrayLike = (0.0, 0.0, 0.0),
         heading: float = 0.0,
+        velocity: ArrayLike = (0.0, 0.0, 0.0),
     ) -> None:
         self.config = config or QuadrotorConfig()
         c = self.config
@@ -137,7 +140,7 @@ class Quadrotor:
         self.time = 0.0
         self._position = _finite_vector("position", position, 3)
         heading_value = _finite_vector("heading", [heading], 1)[0]
-        self._velocity = [0.0, 0.0, 0.0]
+        self._velocity = _finite_vector("velocity", velocity, 3)
         self._acceleration = [0.0, 0.0, 0.0]
         self._quaternion = [math.cos(heading_value / 2.0), 0.0, 0.0, math.sin(heading_value / 2.0)]
         self._rotation = rotation_from_quaternion(*self._quaternion)

@@ -28,8 +28,9 @@ class UAVSimulator:
     Args:
         config: plant, tracker and controller configs (defaults: T650 class, 3.6 kg).
         limits: the constraint set of the reference tracker (default: the MRS 'fast' set).
-        initial_position: [m] (3,), world ENU; the UAV starts level, at rest, at hover thrust.
+        initial_position: [m] (3,), world ENU; the UAV starts level at hover thrust.
         initial_heading: [rad].
+        initial_velocity: [m/s] (3,), world ENU; at rest by default.
     """
 
     def __init__(
@@ -38,9 +39,12 @@ class UAVSimulator:
         limits: ConstraintSet | None = None,
         initial_position: ArrayLike = (0.0, 0.0, 0.0),
         initial_heading: float = 0.0,
+        initial_velocity: ArrayLike = (0.0, 0.0, 0.0),
     ) -> None:
         self.config = config or UAVSimConfig()
-        self.quadrotor = Quadrotor(self.config.quadrotor, initial_position, initial_heading)
+        self.quadrotor = Quadrotor(
+            self.config.quadrotor, initial_position, initial_heading, initial_velocity
+        )
         self.inner_loop = InnerLoop(self.config, limits)
 
     @property
