@@ -217,10 +217,10 @@ class LandingMPC:
         self.model = TripleIntegratorModel(cfg.dt_p)
         mp, mc = self._mp, self._mc = cfg.prediction_horizon, cfg.control_horizon
         prediction = build_axis_prediction(cfg.dt_p, mp, mc)
-        # Flattened in (step, order) order: free = phi @ s_0 and forced = gamma @ U, both (3 Mp,).
-        self._phi = prediction.phi.reshape(mp * AXIS_ORDER, AXIS_ORDER)
+        # Flattened in (step, order) order: free = phi @ s_0 and forced = gamma @ U, both (3 Mp,);
+        # phi_t = phi' (3, 3 Mp) gives the free responses of all axes as (4, 3) @ phi_t.
+        self._phi_t = prediction.phi.reshape(mp * AXIS_ORDER, AXIS_ORDER).T.copy()
         self._gamma = prediction.gamma.reshape(mp * AXIS_ORDER, mc)
-        self._phi_t = self._phi.T.copy()
         # Position and speed rows (Mp, Mc), contiguous for the per-solve products.
         self._gamma_p = np.ascontiguousarray(prediction.gamma[:, 0, :])
         self._gamma_v = np.ascontiguousarray(prediction.gamma[:, 1, :])
