@@ -6,10 +6,13 @@ reference is built from the true future deck motion (a perfect predictor: this m
 controller, not the predictor). The plant is the MPC's own model driven by the planned jerks for
 one control period, so every problem is feasible and the violation measures the solver's accuracy.
 
-The plant follows the default MPC (DAQP, per-axis split). At every step three more instances solve
-the same problem: OSQP (default settings, warm started) on the condensed QP as one problem and on
+The plant follows the default MPC (DAQP, per-axis split), which records every problem it solves.
+Then four fresh instances solve the same problems, taking turns in blocks of 100 (within a block
+one solver runs alone, as one controller on a vehicle would; solving every step with all four in
+turn, each found the others' data in the cache; and a slow phase of the shared machine hits all of
+them): DAQP split, OSQP (default settings, warm started) on the condensed QP as one problem and on
 the per-axis split, and DAQP on the condensed QP. They get the same state, reference and deck, and
-the DAQP solution as their previous solution (the input-change anchor u_{-1} and J2's heights).
+the plant's previous solution (the input-change anchor u_{-1} and J2's heights).
 Times are whole ``LandingMPC.solve`` calls (validation, QP set-up and solve, rollout); the
 ``*qp_median_ms`` keys are the part inside the QP solver (``MPCResult.qp_time_s``: data update and
 solve), which compares the solvers without the Python work that every solver shares.
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 
 import click
 import numpy as np
@@ -27,6 +31,7 @@ from pydantic import Field
 
 from curvitrack.configbase import Config
 from curvitrack.control import LandingMPC, MPCConfig, reference_from_prediction
+from curvitrack.control.mpc import MPCResult
 
 
 class MPCBenchmarkConfig(Config):
@@ -47,6 +52,13 @@ class MPCBenchmarkConfig(Config):
     )
     follow_height_m: float = Field(3.0, gt=0.0, description="following height above the deck [m]")
     constraints: str = Field("fast", description="MRS constraint set")
+    replay_chunk: int = Field(
+        100,
+        ge=1,
+        description="problems a solver solves in a row before the next solver's turn in the "
+        "replay (long enough to keep its own data in the cache, short enough that a slow phase "
+        "of the machine hits every solver)",
+    )
     solver_time_limit_s: float = Field(
         1.0,
         gt=0.0,
@@ -80,30 +92,37 @@ SOLVERS = {
 }
 
 
-def run(config: MPCBenchmarkConfig) -> dict[str, float]:
-    """Run the closed loop; return timing and violation statistics (ms, SI units).
+@dataclass(frozen=True)
+class _Problem:
+    """One closed-loop MPC problem as the plant's MPC saw it: state, reference, deck forecast
+    (or None) and the previous solution it started from (u_{-1}, J2's heights)."""
 
-    Keys without a solver prefix are the plant's MPC (DAQP split); ``osqp_*`` is OSQP on the
-    condensed QP, ``osqp_split_*`` OSQP per axis, ``daqp_condensed_*`` DAQP on the condensed QP.
-    ``*_max_first_jerk_gap`` is the largest difference of the first jerks to DAQP split [m/s^3].
-    """
-    mpcs = {
-        name: LandingMPC(
-            MPCConfig(
-                constraints=config.constraints,
-                solver=solver,
-                split_axes=split,
-                solver_time_limit_s=config.solver_time_limit_s,
-            )
+    state: NDArray[np.float64]
+    reference: NDArray[np.float64]
+    deck: tuple[NDArray[np.float64], NDArray[np.float64]] | tuple[None, None]
+    previous: NDArray[np.float64]
+
+
+def _make_mpc(config: MPCBenchmarkConfig, solver: str, split: bool) -> LandingMPC:
+    return LandingMPC(
+        MPCConfig(
+            constraints=config.constraints,
+            solver=solver,
+            split_axes=split,
+            solver_time_limit_s=config.solver_time_limit_s,
         )
-        for name, (solver, split) in SOLVERS.items()
-    }
-    plant_mpc = mpcs["daqp"]
-    cfg = plant_mpc.config
+    )
+
+
+def _closed_loop(
+    config: MPCBenchmarkConfig, mpc: LandingMPC
+) -> tuple[list[_Problem], list[MPCResult]]:
+    """Fly the plant with ``mpc``; return every problem it solved and its results."""
+    cfg = mpc.config
     horizon = np.arange(1, cfg.prediction_horizon + 1) * cfg.dt_p
     period_steps = round(config.control_period_s / cfg.dt_p)
     landing_start = round(config.steps * (1.0 - config.landing_fraction))
-    positions, velocities, headings = deck_motion(config, np.array([0.0]))
+    positions, _, _ = deck_motion(config, np.array([0.0]))
     state = np.zeros(12)
     state[[0, 3, 6, 9]] = [
         positions[0, 0] - 5.0,
@@ -111,11 +130,7 @@ def run(config: MPCBenchmarkConfig) -> dict[str, float]:
         config.follow_height_m + 2.0,
         0.0,
     ]
-    times: dict[str, list[float]] = {name: [] for name in SOLVERS}
-    qp_times: dict[str, list[float]] = {name: [] for name in SOLVERS}
-    violations: dict[str, list[float]] = {name: [] for name in SOLVERS}
-    gaps: dict[str, list[float]] = {name: [] for name in SOLVERS}
-    non_optimal = dict.fromkeys(SOLVERS, 0)
+    problems, results = [], []
     for step in range(config.steps):
         t = step * config.control_period_s
         positions, velocities, headings = deck_motion(config, t + horizon)
@@ -123,42 +138,78 @@ def run(config: MPCBenchmarkConfig) -> dict[str, float]:
         height = 0.0 if landing else config.follow_height_m
         reference = reference_from_prediction(positions, velocities, headings, height, cfg.dt_p)
         deck = (positions[:, 2], velocities[:, 2]) if landing else (None, None)
-        results = {name: mpc.solve(state, reference, *deck) for name, mpc in mpcs.items()}
-        plant = results["daqp"]
-        for name, result in results.items():
-            times[name].append(result.solve_time_s)
-            qp_times[name].append(result.qp_time_s)
-            violations[name].append(result.max_violation)
-            gaps[name].append(float(np.max(np.abs(result.inputs[0] - plant.inputs[0]))))
-            non_optimal[name] += result.status != "optimal"
-        # The plant's MPC resets after a fallback: its next problem starts from zero inputs.
-        anchor = np.zeros_like(plant.inputs) if plant.is_fallback else plant.inputs
-        for mpc in mpcs.values():
-            if mpc is not plant_mpc:
-                mpc.set_previous_solution(anchor)
-        state = plant.states[period_steps - 1]
-    ms = {name: 1e3 * np.asarray(values) for name, values in times.items()}
+        previous = mpc.previous_inputs
+        result = mpc.solve(state, reference, *deck)
+        problems.append(_Problem(state, reference, deck, previous))
+        results.append(result)
+        state = result.states[period_steps - 1]
+    return problems, results
+
+
+def _replay(
+    mpcs: dict[str, LandingMPC], problems: list[_Problem], chunk: int
+) -> dict[str, list[MPCResult]]:
+    """Solve the recorded problems in order with every MPC (each warm-started from its own
+    previous solve, starting each problem from the plant's previous solution). The MPCs take
+    turns in blocks of ``chunk`` problems: within a block one solver runs alone (its own data in
+    the cache, as on a vehicle), and a slow phase of the shared machine hits every solver."""
+    results: dict[str, list[MPCResult]] = {name: [] for name in mpcs}
+    for begin in range(0, len(problems), chunk):
+        for name, mpc in mpcs.items():
+            for problem in problems[begin : begin + chunk]:
+                mpc.set_previous_solution(problem.previous)
+                results[name].append(mpc.solve(problem.state, problem.reference, *problem.deck))
+    return results
+
+
+def run(config: MPCBenchmarkConfig) -> dict[str, float]:
+    """Run the closed loop; return timing and violation statistics (ms, SI units).
+
+    The plant's MPC (DAQP split) flies the closed loop and records its problems; then every
+    solver, DAQP split included, solves the same problems (:func:`_replay`): the times and the
+    first-jerk gaps (to the plant's solutions) come from that replay.
+    Keys without a solver prefix are the plant's MPC; ``osqp_*`` is OSQP on the condensed QP,
+    ``osqp_split_*`` OSQP per axis, ``daqp_condensed_*`` DAQP on the condensed QP.
+    ``*_max_first_jerk_gap`` is the largest difference of the first jerks to DAQP split [m/s^3].
+    """
+    plant_solver, plant_split = SOLVERS["daqp"]
+    problems, plant = _closed_loop(config, _make_mpc(config, plant_solver, plant_split))
+    mpcs = {name: _make_mpc(config, solver, split) for name, (solver, split) in SOLVERS.items()}
+    results = _replay(mpcs, problems, config.replay_chunk)
+    landing_start = round(config.steps * (1.0 - config.landing_fraction))
+    ms = {n: 1e3 * np.array([r.solve_time_s for r in rs]) for n, rs in results.items()}
+    qp_ms = {n: 1e3 * np.array([r.qp_time_s for r in rs]) for n, rs in results.items()}
     median = {name: float(np.median(values)) for name, values in ms.items()}
-    qp_median = {name: 1e3 * float(np.median(values)) for name, values in qp_times.items()}
+    qp_median = {name: float(np.median(values)) for name, values in qp_ms.items()}
+    first = np.array([r.inputs[0] for r in plant])
+
+    def summary(name: str) -> dict[str, float]:
+        rs = results[name]
+        return {
+            "median_ms": median[name],
+            "qp_median_ms": qp_median[name],
+            "p99_ms": float(np.percentile(ms[name], 99)),
+            "max_violation": float(max(r.max_violation for r in rs)),
+            "max_first_jerk_gap": float(
+                np.max(np.abs(np.array([r.inputs[0] for r in rs]) - first))
+            ),
+            "non_optimal_steps": sum(r.status != "optimal" for r in rs),
+        }
+
     stats: dict[str, float] = {
         "steps": config.steps,
         "median_ms": median["daqp"],
         "p95_ms": float(np.percentile(ms["daqp"], 95)),
         "p99_ms": float(np.percentile(ms["daqp"], 99)),
         "max_ms": float(np.max(ms["daqp"])),
-        "max_violation": float(np.max(violations["daqp"])),
+        "max_violation": summary("daqp")["max_violation"],
         "landing_median_ms": float(np.median(ms["daqp"][landing_start:])),
-        "non_optimal_steps": non_optimal["daqp"],
+        "non_optimal_steps": summary("daqp")["non_optimal_steps"],
         "qp_median_ms": qp_median["daqp"],
     }
     for name in SOLVERS:
         if name != "daqp":
-            stats[f"{name}_median_ms"] = median[name]
-            stats[f"{name}_qp_median_ms"] = qp_median[name]
-            stats[f"{name}_p99_ms"] = float(np.percentile(ms[name], 99))
-            stats[f"{name}_max_violation"] = float(np.max(violations[name]))
-            stats[f"{name}_max_first_jerk_gap"] = float(np.max(gaps[name]))
-            stats[f"{name}_non_optimal_steps"] = non_optimal[name]
+            stats.update({f"{name}_{key}": value for key, value in summary(name).items()})
     stats["speedup_median"] = median["osqp"] / median["daqp"]
     stats["speedup_split_median"] = median["osqp_split"] / median["daqp"]
     stats["qp_speedup_median"] = qp_median["osqp"] / qp_median["daqp"]

@@ -367,6 +367,12 @@ class LandingMPC:
         """(4,) the u_{-1} that the next ``solve`` (and ``cost`` by default) starts from."""
         return self._previous_inputs[0].copy()
 
+    @property
+    def previous_inputs(self) -> NDArray[np.float64]:
+        """(Mc, 4) the previous solution the next ``solve`` starts from (zeros after a reset or
+        a fallback); :meth:`set_previous_solution` of another instance poses the same problem."""
+        return self._previous_inputs.copy()
+
     def reference_from_prediction(
         self,
         positions: ArrayLike,
