@@ -22,12 +22,26 @@ import click
 @click.option("--vessel", default="wamv", show_default=True, help="Vessel preset.")
 @click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
 @click.option("--seed", type=int, default=7, show_default=True, help="Evaluation seed.")
+@click.option(
+    "--lateral-drag",
+    type=float,
+    default=None,
+    help="CurviTrack's Ky/m [1/s] instead of the tuned default, e.g. the hull's sway damping "
+    "Yv / (m + m_y) (docs/prediction.md).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
 def prediction(
-    out: Path, duration: float, speed: float, vessel: str, sea_state: str, seed: int, as_json: bool
+    out: Path,
+    duration: float,
+    speed: float,
+    vessel: str,
+    sea_state: str,
+    seed: int,
+    lateral_drag: float | None,
+    as_json: bool,
 ) -> None:
     """WAM-V on the figure-8: CurviTrack (AprilTag only) vs 12D LKF and 3D UKF (four sensors)."""
-    from curvitrack.configbase import build_config
+    from curvitrack.configbase import build_config, require_finite
     from curvitrack.studies.prediction_cases import CaseSettings
     from curvitrack.studies.prediction_study import (
         run_prediction_study,
@@ -40,7 +54,11 @@ def prediction(
         {"duration": duration, "speed": speed, "vessel": vessel, "sea_state": sea_state},
         source="study options",
     )
-    result = run_prediction_study(settings, seed=seed)
+    overrides = {}
+    if lateral_drag is not None:
+        ky = require_finite("--lateral-drag", lateral_drag, non_negative=True)
+        overrides["curvitrack"] = {"lateral_drag_per_s": ky}
+    result = run_prediction_study(settings, seed=seed, overrides=overrides)
     written = write_outputs(out, result, settings)
     if as_json:
         click.echo(json.dumps(result.as_json(), indent=2))

@@ -59,21 +59,29 @@ def run_prediction_study(
     horizons: tuple[float, ...] = (1.0, 2.0),
     seed: int = EVALUATION_SEED,
     methods: tuple[str, ...] = tuple(METHODS),
+    overrides: dict[str, dict] | None = None,
 ) -> StudyResult:
-    """Simulate the figure-8 case and score every method on it."""
+    """Simulate the figure-8 case and score every method on it.
+
+    ``overrides`` maps a method to config fields replacing its tuned defaults (e.g. a hull's own
+    ``lateral_drag_per_s`` for CurviTrack).
+    """
     settings = settings or CaseSettings()
+    overrides = overrides or {}
     case = simulate_case(EVALUATION_SCENARIO, seed, settings)
     stats: dict[float, dict[str, ErrorStats]] = {float(h): {} for h in horizons}
     runs, rejections = {}, {}
     for method in methods:
-        run, predictor = run_case(method, case, horizons, settings)
+        run, predictor = run_case(method, case, horizons, settings, **overrides.get(method, {}))
         runs[method] = run
         rejections[method] = dict(predictor.rejections)
         for h, errors in zip(horizons, xy_errors(run, case.truth, settings.warmup_s), strict=True):
             stats[float(h)][method] = error_stats(errors)
     ablation: dict[float, dict[str, ErrorStats]] = {float(h): {} for h in horizons}
     for method in (m for m in methods if m != "curvitrack"):
-        run, _ = run_case(method, case, horizons, settings, sensors=("apriltag",))
+        run, _ = run_case(
+            method, case, horizons, settings, ("apriltag",), **overrides.get(method, {})
+        )
         for h, errors in zip(horizons, xy_errors(run, case.truth, settings.warmup_s), strict=True):
             ablation[float(h)][method] = error_stats(errors)
     return StudyResult(stats, runs, case, rejections, ablation)
