@@ -114,3 +114,14 @@ def test_rounded_positions_count_as_noise_and_lengthen_the_course_chords():
     assert abs(slip.median_deg) < 1.0 and slip.p90_abs_deg < 3.0
     unmarked = PoseLog(t=log.t, x=log.x, y=log.y, z=log.z, heading=log.heading)
     assert estimate_pose_noise(unmarked).position_std < 0.01  # the staircase hides its rounding
+
+
+def test_study_overrides_reach_only_the_named_method():
+    settings = CaseSettings(duration=30.0, warmup_s=10.0, every_s=0.5)
+    methods = ("curvitrack", "lkf12")
+    default = run_prediction_study(settings, methods=methods)
+    changed = run_prediction_study(
+        settings, methods=methods, overrides={"curvitrack": {"lateral_drag_per_s": 0.0}}
+    )
+    assert changed.stats[1.0]["curvitrack"].mean != default.stats[1.0]["curvitrack"].mean
+    assert changed.stats[1.0]["lkf12"] == default.stats[1.0]["lkf12"]
