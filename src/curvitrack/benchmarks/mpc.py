@@ -196,15 +196,16 @@ def run(config: MPCBenchmarkConfig) -> dict[str, float]:
             "non_optimal_steps": sum(r.status != "optimal" for r in rs),
         }
 
+    plant_summary = summary("daqp")
     stats: dict[str, float] = {
         "steps": config.steps,
         "median_ms": median["daqp"],
         "p95_ms": float(np.percentile(ms["daqp"], 95)),
         "p99_ms": float(np.percentile(ms["daqp"], 99)),
         "max_ms": float(np.max(ms["daqp"])),
-        "max_violation": summary("daqp")["max_violation"],
+        "max_violation": plant_summary["max_violation"],
         "landing_median_ms": float(np.median(ms["daqp"][landing_start:])),
-        "non_optimal_steps": summary("daqp")["non_optimal_steps"],
+        "non_optimal_steps": plant_summary["non_optimal_steps"],
         "qp_median_ms": qp_median["daqp"],
     }
     for name in SOLVERS:

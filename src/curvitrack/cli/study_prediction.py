@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.predictor_options import lateral_drag_option, predictor_overrides
+
 
 @click.command()
 @click.option(
@@ -22,13 +24,7 @@ import click
 @click.option("--vessel", default="wamv", show_default=True, help="Vessel preset.")
 @click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
 @click.option("--seed", type=int, default=7, show_default=True, help="Evaluation seed.")
-@click.option(
-    "--lateral-drag",
-    type=float,
-    default=None,
-    help="CurviTrack's Ky/m [1/s] instead of the tuned default, e.g. the hull's sway damping "
-    "Yv / (m + m_y) (docs/prediction.md).",
-)
+@lateral_drag_option
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
 def prediction(
     out: Path,
@@ -41,7 +37,7 @@ def prediction(
     as_json: bool,
 ) -> None:
     """WAM-V on the figure-8: CurviTrack (AprilTag only) vs 12D LKF and 3D UKF (four sensors)."""
-    from curvitrack.configbase import build_config, require_finite
+    from curvitrack.configbase import build_config
     from curvitrack.studies.prediction_cases import CaseSettings
     from curvitrack.studies.prediction_study import (
         run_prediction_study,
@@ -54,10 +50,7 @@ def prediction(
         {"duration": duration, "speed": speed, "vessel": vessel, "sea_state": sea_state},
         source="study options",
     )
-    overrides = {}
-    if lateral_drag is not None:
-        ky = require_finite("--lateral-drag", lateral_drag, non_negative=True)
-        overrides["curvitrack"] = {"lateral_drag_per_s": ky}
+    overrides = predictor_overrides(lateral_drag)
     result = run_prediction_study(settings, seed=seed, overrides=overrides)
     written = write_outputs(out, result, settings)
     if as_json:

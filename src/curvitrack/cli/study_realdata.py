@@ -8,6 +8,8 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.predictor_options import lateral_drag_option, predictor_overrides
+
 
 @click.command()
 @click.argument(
@@ -22,13 +24,7 @@ import click
     show_default=True,
     help="Score at most one prediction per EVERY seconds (0: every row) [s].",
 )
-@click.option(
-    "--lateral-drag",
-    type=float,
-    default=None,
-    help="CurviTrack's Ky/m [1/s] for this vessel instead of the tuned default (a USV's); "
-    "e.g. from the hull's sway damping Yv / (m + m_y), docs/prediction.md.",
-)
+@lateral_drag_option
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def realdata(
     logs: tuple[Path, ...],
@@ -50,10 +46,7 @@ def realdata(
     h = parse_horizons(horizons)
     warmup = require_finite("--warmup", warmup, non_negative=True)
     every = require_finite("--every", every, non_negative=True)
-    overrides = {}
-    if lateral_drag is not None:
-        ky = require_finite("--lateral-drag", lateral_drag, non_negative=True)
-        overrides["curvitrack"] = {"lateral_drag_per_s": ky}
+    overrides = predictor_overrides(lateral_drag)
     results = run_realdata_study(list(logs), h, warmup, every, overrides=overrides)
     if as_json:
         click.echo(
