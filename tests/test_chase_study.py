@@ -167,3 +167,71 @@ def test_study_command_prints_the_issue_json(tmp_path, capsys):
     assert code == 2  # 7 m/s is beyond the vessel: an error before any run
     assert "speed" in capsys.readouterr().err
     assert not math.isnan(ChaseStudyConfig().speed)
+
+
+def _study_chase(tmp_path, toml: str, *options: str) -> int:
+    config = tmp_path / "study.toml"
+    config.write_text(toml)
+    return main(
+        ["study", "chase", "--workers", "1", "--out", str(tmp_path / "out"), "--no-progress",
+         "--config", str(config), *options]
+    )  # fmt: skip
+
+
+def test_a_study_config_file_is_validated_naming_the_file_and_field(tmp_path, capsys):
+    assert _study_chase(tmp_path, "[chase.mission]\nview_margin = -1.0\n") == 2
+    err = capsys.readouterr().err
+    assert "study.toml" in err and "chase.mission.view_margin" in err
+    assert _study_chase(tmp_path, "[chase.mision]\nview_margin = 0.0\n") == 2
+    assert "chase.mision" in capsys.readouterr().err
+    assert _study_chase(tmp_path, "attempts = [\n") == 2
+    assert "not valid TOML" in capsys.readouterr().err
+    assert main(["study", "chase", "--out", str(tmp_path), "--config", str(tmp_path)]) == 2
+    assert "--config" in capsys.readouterr().err
+
+
+def test_command_line_options_override_the_config_file(tmp_path, capsys):
+    # the file's attempts = 0 would be refused; --attempts 1 replaces it, so what is left to
+    # refuse (before any run) is the file's speed, which no option overrides
+    assert _study_chase(tmp_path, "attempts = 0\nspeed = 7.0\n", "--attempts", "1") == 2
+    err = capsys.readouterr().err
+    assert "speed" in err and "attempts" not in err
+    # an option left at its default does not override the file
+    assert _study_chase(tmp_path, "attempts = 0\n") == 2
+    assert "attempts" in capsys.readouterr().err
+
+
+def test_speed_sweep_writes_one_study_per_speed_and_the_summary(tmp_path, capsys):
+    config = tmp_path / "tiny.toml"
+    config.write_text("landing_window = [16.0, 16.0]\nlanding_budget = 4.0\n")
+    out = tmp_path / "sweep"
+    code = main(
+        ["study", "chase", "--speeds", "3,3.5", "--attempts", "1", "--workers", "1",
+         "--config", str(config), "--out", str(out), "--no-progress", "--json"]
+    )  # fmt: skip
+    assert code == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["speeds"] == [3.0, 3.5]
+    for speed in ("3", "3.5"):
+        per_speed = json.loads((out / f"chase-{speed}ms" / "results.json").read_text())
+        assert per_speed["config"]["speed"] == float(speed)
+        assert printed[speed]["curvitrack"] == {k: per_speed["curvitrack"][k] for k in
+                                                printed[speed]["curvitrack"]}  # fmt: skip
+    assert (out / "speeds.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len((out / "speeds.md").read_text().splitlines()) == 2 + 2 * 2
+
+
+def test_bad_sweep_speeds_are_errors_before_any_run(tmp_path, capsys):
+    from curvitrack.studies.chase_sweep import check_speeds
+
+    for bad, message in (([], "at least one"), ([3.0, -1.0], "positive"), ([3.0, 3.0], "repeated")):
+        with pytest.raises(InputError, match=message):
+            check_speeds(bad)
+    out = str(tmp_path)
+    assert main(["study", "chase", "--speeds", "3,fast", "--out", out]) == 2
+    assert "--speeds" in capsys.readouterr().err
+    assert main(["study", "chase", "--speeds", "3,4", "--speed", "3", "--out", out]) == 2
+    assert "not both" in capsys.readouterr().err
+    # 7 m/s is beyond the vessel: refused before the 3 m/s study runs
+    assert main(["study", "chase", "--speeds", "3,7", "--out", out, "--no-progress"]) == 2
+    assert "speed" in capsys.readouterr().err and not (tmp_path / "chase-3ms").exists()

@@ -45,16 +45,35 @@ def build_config(model: type[ConfigT], values: dict[str, Any], source: str = "co
         raise InputError(format_validation_error(error, source)) from None
 
 
-def load_config(model: type[ConfigT], path: str | Path) -> ConfigT:
-    """Read a TOML file and validate it into ``model``."""
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The tables of a user's TOML file, unvalidated; a missing or malformed file is an error."""
     path = Path(path)
     try:
-        values = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise InputError(f"{path}: config file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder, not a config file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file") from None
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{path}: not valid TOML: {error}") from None
-    return build_config(model, values, source=str(path))
+
+
+def merge_values(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``overrides`` laid over it, nested tables key by key (inputs unchanged)."""
+    merged = dict(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = merge_values(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def load_config(model: type[ConfigT], path: str | Path) -> ConfigT:
+    """Read a TOML file and validate it into ``model``."""
+    return build_config(model, read_toml(path), source=str(path))
 
 
 def require_finite(

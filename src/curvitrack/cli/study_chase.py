@@ -7,6 +7,19 @@ from pathlib import Path
 
 import click
 
+_DEFAULT = click.core.ParameterSource.DEFAULT
+
+
+def _parse_speeds(
+    ctx: click.Context, param: click.Parameter, value: str | None
+) -> tuple[float, ...] | None:
+    if value is None:
+        return None
+    try:
+        return tuple(float(part) for part in value.split(","))
+    except ValueError:
+        raise click.BadParameter(f"need numbers separated by commas, got {value!r}") from None
+
 
 @click.command()
 @click.option(
@@ -20,6 +33,13 @@ import click
 @click.option("--workers", type=int, default=2, show_default=True, help="Parallel processes.")
 @click.option("--vessel", default="fast", show_default=True, help="Vessel preset.")
 @click.option("--speed", type=float, default=3.0, show_default=True, help="Vessel speed [m/s].")
+@click.option(
+    "--speeds",
+    callback=_parse_speeds,
+    default=None,
+    help="Comma-separated vessel speeds [m/s], e.g. 3,3.5,4,4.5,5: run the study at each (same "
+    "seeds) into OUT/chase-<speed>ms/ and write OUT/speeds.md, speeds.json and speeds.png.",
+)
 @click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
 @click.option(
     "--lkf-sensors",
@@ -37,23 +57,35 @@ import click
     help="Where each attempt's UAV starts: hovering ahead of the deck (it must acquire and catch "
     "it), or already following (above the deck with its velocity; the paper's protocol).",
 )
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="TOML file of study settings (the fields of ChaseStudyConfig, e.g. a [chase.mission] "
+    "table with view_margin = 0.0); options given on the command line override it.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
+@click.pass_context
 def chase(
+    ctx: click.Context,
     out: Path,
     attempts: int,
     seed: int,
     workers: int,
     vessel: str,
     speed: float,
+    speeds: tuple[float, ...] | None,
     sea_state: str,
     lkf_sensors: str,
     start: str,
+    config_file: Path | None,
     as_json: bool,
     no_progress: bool,
 ) -> None:
     """Triangle with 120 deg turns: the UAV follows and lands with CurviTrack vs the 12D LKF."""
-    from curvitrack.configbase import build_config
+    from curvitrack.configbase import build_config, merge_values, read_toml
     from curvitrack.errors import InputError
     from curvitrack.studies.chase_study import (
         ChaseStudyConfig,
@@ -64,25 +96,62 @@ def chase(
 
     if workers < 1:
         raise InputError(f"--workers must be >= 1, got {workers}")
+    if speeds is not None and ctx.get_parameter_source("speed") is not _DEFAULT:
+        raise InputError("give --speed or --speeds, not both")
+    options = {
+        "attempts": {"attempts": attempts},
+        "seed": {"seed": seed},
+        "vessel": {"vessel": vessel},
+        "speed": {"speed": speed},
+        "sea_state": {"sea_state": sea_state},
+        "lkf_sensors": {"baseline_sensors": lkf_sensors},
+        "start": {"chase": {"uav_start": start}},
+    }
+    defaults: dict = {}
+    given: dict = {}
+    for name, values in options.items():
+        if ctx.get_parameter_source(name) is _DEFAULT:
+            defaults = merge_values(defaults, values)
+        else:
+            given = merge_values(given, values)
+    from_file = read_toml(config_file) if config_file is not None else {}
+    source = f"{config_file} and study options" if config_file else "study options"
     config = build_config(
-        ChaseStudyConfig,
-        {
-            "attempts": attempts,
-            "seed": seed,
-            "vessel": vessel,
-            "speed": speed,
-            "sea_state": sea_state,
-            "baseline_sensors": lkf_sensors,
-            "chase": {"uav_start": start},
-        },
-        source="study options",
+        ChaseStudyConfig, merge_values(merge_values(defaults, from_file), given), source=source
     )
+    if speeds is not None:
+        _sweep(config, speeds, out, workers=workers, progress=not no_progress, as_json=as_json)
+        return
     result = run_chase_study(config, workers=workers, progress=not no_progress)
     written = write_outputs(out, result)
     if as_json:
         click.echo(json.dumps(result.as_json(), indent=2))
         return
     click.echo(table_markdown(result))
-    click.echo(f"{len(result.records)} methods x {attempts} attempts in {result.wall:.0f} s")
+    click.echo(f"{len(result.records)} methods x {config.attempts} attempts in {result.wall:.0f} s")
+    for name, path in written.items():
+        click.echo(f"{name:>10}: {path}")
+
+
+def _sweep(config, speeds, out: Path, *, workers: int, progress: bool, as_json: bool) -> None:
+    from curvitrack.studies.chase_sweep import (
+        run_speed_sweep,
+        sweep_json,
+        sweep_table_markdown,
+        write_sweep_outputs,
+    )
+
+    def announce(speed: float) -> None:
+        if not as_json:
+            click.echo(f"chase study at {speed:g} m/s ...", err=True)
+
+    points = run_speed_sweep(
+        config, speeds, out, workers=workers, progress=progress, announce=announce
+    )
+    written = write_sweep_outputs(out, points)
+    if as_json:
+        click.echo(json.dumps(sweep_json(points), indent=2))
+        return
+    click.echo(sweep_table_markdown(points))
     for name, path in written.items():
         click.echo(f"{name:>10}: {path}")

@@ -158,7 +158,10 @@ class MissionConfig(Config):
         "loss and the offset check no longer abort it [m]. Below it the UAV cannot stop above the "
         "deck any more (stopping from final_descent_speed takes v^2 / (2 a_z) = 0.25 m at 1 m/s "
         "and the MRS 'fast' 2 m/s^2, plus the inner loop's lag), and the marker leaves the image "
-        "of a camera this close to it; an abort there would sink past the deck edge (chosen here)",
+        "of a camera this close to it; an abort there would sink past the deck edge. Autopilots "
+        "do the same: PX4's precision landing continues its final approach without the target "
+        "below PLD_FAPPR_ALT, ArduPilot's stops using its sensor below PLND_ALT_CUTOFF (value "
+        "chosen here from the stopping distance)",
     )
     view_margin: float = Field(
         0.3,

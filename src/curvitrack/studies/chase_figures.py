@@ -85,3 +85,41 @@ def write_example_figure(path: str | Path, result) -> Path:
         record = next(r for r in result.records[method] if r.seed == run.seed)
         ax.set_title(f"{method}, attempt {record.index} (seed {record.seed}): {record.outcome}")
     return save_figure(fig, path)
+
+
+def write_speed_figure(path: str | Path, studies: list[tuple[float, object]]) -> Path:
+    """Chase studies at several vessel speeds [m/s]: median turn distance (bars: quartiles) and
+    landing success (bars: 95 % Wilson interval) of each method against the speed."""
+    fig, (tracking, landing) = new_figure(2, width=5.2, height=4.2)
+    speeds = np.array([speed for speed, _ in studies])
+    methods = list(dict.fromkeys(m for _, result in studies for m in result.summaries))
+    step = 0.03 * (np.ptp(speeds) or 1.0)
+    for k, method in enumerate(methods):
+        shift = (k - (len(methods) - 1) / 2.0) * step
+        rows = [(v, r) for v, r in studies if method in r.summaries]
+        x = np.array([v for v, _ in rows]) + shift
+        quartiles = []
+        for _, result in rows:
+            pooled = np.concatenate([a.turn_distances for a in result.records[method]])
+            empty = np.full(3, np.nan)
+            quartiles.append(np.quantile(pooled, [0.25, 0.5, 0.75]) if pooled.size else empty)
+        q = np.array(quartiles)
+        tracking.errorbar(x, q[:, 1], yerr=[q[:, 1] - q[:, 0], q[:, 2] - q[:, 1]], fmt="o-",
+                          capsize=3, label=method)  # fmt: skip
+        summaries = [r.summaries[method] for _, r in rows]
+        rate = np.array([100 * s.counts["success"] / s.attempts for s in summaries])
+        low = np.array([100 * s.success_interval[0] for s in summaries])
+        high = np.array([100 * s.success_interval[1] for s in summaries])
+        landing.errorbar(x, rate, yerr=[rate - low, high - rate], fmt="o-", capsize=3,
+                         label=method)  # fmt: skip
+    tracking.axhline(0.5, color="0.4", lw=0.8, ls=":")
+    tracking.set_ylabel("median UAV-deck distance in turns [m]")
+    tracking.set_title("tracking in turns (bars: quartiles)")
+    landing.set_ylabel("successful first landings [%]")
+    landing.set_ylim(-5, 105)
+    landing.set_title("landing (bars: 95 % Wilson interval)")
+    for ax in (tracking, landing):
+        ax.set_xlabel("vessel speed [m/s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    return save_figure(fig, path)

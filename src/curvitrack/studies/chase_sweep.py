@@ -1,0 +1,128 @@
+"""The chase study over a range of vessel speeds: where tracking and landing break down.
+
+The paper runs its chase at one speed. Tracking error and landing success of both predictors
+depend strongly on how fast the deck turns (on the triangle the yaw rate in a turn is speed /
+turn radius), so the sweep runs the same study (:func:`~curvitrack.studies.chase_study.
+run_chase_study`: same seeds, same landing requests, only the speed changed) at each speed and
+puts the results side by side: a table, a JSON document and a figure of median turn distance and
+landing success (95 % Wilson interval) against speed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from curvitrack.errors import InputError
+from curvitrack.studies.chase_study import (
+    ChaseStudyConfig,
+    ChaseStudyResult,
+    run_chase_study,
+    write_outputs,
+)
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """The chase study at one vessel speed [m/s] and the files it wrote."""
+
+    speed: float
+    result: ChaseStudyResult
+    files: dict[str, Path]
+
+
+def check_speeds(speeds: Sequence[float]) -> tuple[float, ...]:
+    """The speeds [m/s] as a tuple; empty, non-finite, non-positive or repeated ones are errors."""
+    values = tuple(float(v) for v in speeds)
+    if not values:
+        raise InputError("speeds: give at least one vessel speed")
+    bad = [v for v in values if not (math.isfinite(v) and v > 0.0)]
+    if bad:
+        raise InputError(f"speeds: every speed must be a positive number [m/s], got {bad}")
+    if len(set(values)) != len(values):
+        raise InputError(f"speeds: a speed is repeated in {list(values)}")
+    return values
+
+
+def speed_folder(out_dir: str | Path, speed: float) -> Path:
+    """Where the study at ``speed`` [m/s] writes its files: ``OUT/chase-{speed}ms``."""
+    return Path(out_dir) / f"chase-{speed:g}ms"
+
+
+def run_speed_sweep(
+    config: ChaseStudyConfig,
+    speeds: Sequence[float],
+    out_dir: str | Path,
+    *,
+    workers: int = 2,
+    progress: bool = True,
+    announce=None,
+) -> list[SweepPoint]:
+    """Run ``config`` at each speed and write each study's outputs to :func:`speed_folder`.
+
+    Every speed is checked (vessel and UAV limits, :func:`~curvitrack.sim.closed_loop.
+    check_chase`) before the first run. ``announce(speed)`` is called before each study.
+    """
+    from curvitrack.sim.closed_loop import check_chase
+
+    values = check_speeds(speeds)
+    configs = [config.model_copy(update={"speed": v}) for v in values]
+    for study in configs:
+        for method in study.methods:
+            check_chase(study.chase_config(study.landing_window[1], method))
+    points = []
+    for speed, study in zip(values, configs, strict=True):
+        if announce is not None:
+            announce(speed)
+        result = run_chase_study(study, workers=workers, progress=progress)
+        files = write_outputs(speed_folder(out_dir, speed), result)
+        points.append(SweepPoint(speed, result, files))
+    return points
+
+
+def sweep_json(points: Sequence[SweepPoint]) -> dict:
+    """``{"speeds": [...], "<speed>": {method: statistics}}`` (the study's JSON per speed)."""
+    return {
+        "speeds": [p.speed for p in points],
+        **{f"{p.speed:g}": p.result.as_json() for p in points},
+    }
+
+
+def sweep_table_markdown(points: Sequence[SweepPoint]) -> str:
+    """One row per speed and method: turn distance, shares, landing counts with intervals."""
+    lines = [
+        "| speed [m/s] | turn yaw rate [rad/s] | method | median turn distance [m] "
+        "| within 0.5 m | success / aborted / crashed / missed / unfinished of N "
+        "| success [95% Wilson] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for p in points:
+        radius = p.result.config.chase.vessel_sim.geometry.triangle_radius
+        for method, s in p.result.summaries.items():
+            c = s.counts
+            low, high = s.success_interval
+            lines.append(
+                f"| {p.speed:g} | {p.speed / radius:.2f} | {method} "
+                f"| {s.median_turn_distance:.2f} | {100 * s.within_0_5:.0f} % "
+                f"| {c['success']} / {c['aborted']} / {c['crashed']} / {c['missed']} / "
+                f"{c['unfinished']} of {s.attempts} "
+                f"| {100 * c['success'] / s.attempts:.0f} % [{100 * low:.0f}, {100 * high:.0f}] |"
+            )
+    return "\n".join(lines)
+
+
+def write_sweep_outputs(out_dir: str | Path, points: Sequence[SweepPoint]) -> dict[str, Path]:
+    """Write ``speeds.md``, ``speeds.json`` and ``speeds.png`` to ``out_dir``."""
+    from curvitrack.studies.chase_figures import write_speed_figure
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / "speeds.md"
+    table.write_text(sweep_table_markdown(points) + "\n")
+    document = out / "speeds.json"
+    document.write_text(json.dumps(sweep_json(points), indent=2) + "\n")
+    figure = write_speed_figure(out / "speeds.png", [(p.speed, p.result) for p in points])
+    return {"table": table, "results": document, "figure": figure}
