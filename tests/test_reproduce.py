@@ -16,7 +16,7 @@ def test_reproduce_writes_one_report_with_both_studies(tmp_path, monkeypatch, ca
         "chase": {"attempts": 1, "landing_window": (16.0, 16.0), "landing_budget": 6.0},
     }
     monkeypatch.setitem(reproduce.SIZES, "quick", tiny)
-    monkeypatch.setattr(reproduce, "SPEEDS", (3.0,))
+    monkeypatch.setattr(reproduce, "SPEEDS", (3.0, 3.5))
     code = main(["reproduce", "--out", str(tmp_path), "--quick", "--no-progress"])
     assert code == 0
     out = capsys.readouterr().out
@@ -28,10 +28,13 @@ def test_reproduce_writes_one_report_with_both_studies(tmp_path, monkeypatch, ca
     assert "1.71 / 4.01 / 1.31" in text and "(0.67)" in text and "25/50" in text
     # every linked figure exists
     links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
-    assert len(links) == 3
+    # prediction; histogram and example per speed; the speeds side by side
+    assert len(links) == 1 + 2 * 2 + 1
+    assert [link for link in links if link.endswith("speeds.png")] == ["speeds.png"]
     for link in links:
         assert (tmp_path / link).read_bytes()[:4] == b"\x89PNG"
     assert "| zero crashes |" in text and "### `fast` at 3 m/s" in text
+    assert "### `fast` at 3.5 m/s" in text and "| 3.5 | 0.35 | lkf12 |" in text
 
 
 def test_reproduce_rejects_bad_options(tmp_path, capsys):

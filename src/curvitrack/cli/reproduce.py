@@ -40,7 +40,8 @@ def reproduce(
     from curvitrack.configbase import build_config
     from curvitrack.errors import InputError
     from curvitrack.studies import prediction_study
-    from curvitrack.studies.chase_study import ChaseStudyConfig, run_chase_study, write_outputs
+    from curvitrack.studies.chase_study import ChaseStudyConfig
+    from curvitrack.studies.chase_sweep import run_speed_sweep, write_sweep_outputs
     from curvitrack.studies.prediction_cases import CaseSettings
     from curvitrack.studies.report import write_report
 
@@ -62,16 +63,17 @@ def reproduce(
     prediction_files = prediction_study.write_outputs(out / "prediction", prediction, settings)
     timings["prediction"] = time.perf_counter() - start
 
-    chases = []
-    for speed in SPEEDS:
-        start = time.perf_counter()
-        config = chase_config.model_copy(update={"speed": speed})
+    def announce(speed: float) -> None:
         click.echo(
-            f"chase study at {speed:g} m/s: {attempts} attempts x {len(config.methods)} methods ..."
+            f"chase study at {speed:g} m/s: {attempts} attempts x "
+            f"{len(chase_config.methods)} methods ..."
         )
-        chase = run_chase_study(config, workers=workers, progress=not no_progress)
-        chases.append((chase, write_outputs(out / f"chase-{speed:g}ms", chase)))
-        timings[f"chase {speed:g} m/s"] = time.perf_counter() - start
+
+    points = run_speed_sweep(
+        chase_config, SPEEDS, out, workers=workers, progress=not no_progress, announce=announce
+    )
+    timings.update({f"chase {p.speed:g} m/s": p.result.wall for p in points})
+    sweep_figure = write_sweep_outputs(out, points)["figure"] if len(points) > 1 else None
 
     header = (prediction_files["table.md"]).read_text().split("|", 1)[0]
     report = write_report(
@@ -79,7 +81,8 @@ def reproduce(
         prediction_table=prediction_study.table_markdown(prediction),
         prediction_header=header,
         prediction_figure=prediction_files["figure"],
-        chases=chases,
+        chases=[(p.result, p.files) for p in points],
+        sweep_figure=sweep_figure,
         command=f"curvitrack reproduce --out {out}{' --quick' if quick else ''} "
         f"--attempts {attempts} --workers {workers} --seed {seed}",
         timings=timings,

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from curvitrack.studies.chase_study import ChaseStudyResult
 from curvitrack.studies.chase_study import table_markdown as chase_table
+from curvitrack.studies.chase_sweep import SweepPoint, sweep_table_markdown
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,7 @@ def write_report(
     prediction_header: str,
     prediction_figure: Path,
     chases: list[tuple[ChaseStudyResult, dict[str, Path]]],
+    sweep_figure: Path | None = None,
     command: str,
     timings: dict[str, float],
 ) -> Path:
@@ -120,7 +122,8 @@ def write_report(
         prediction_table: the prediction study's Markdown table (paper's Table I beside ours).
         prediction_header: one paragraph on what the prediction study simulated.
         prediction_figure: its PNG; chases: each chase study with its written files (linked
-            relative to ``out_dir``).
+            relative to ``out_dir``), one per vessel speed.
+        sweep_figure: the figure of all chase studies against speed (``chase_sweep``), if any.
         command: the command line that produced the report.
         timings: wall time per part [s].
     """
@@ -153,6 +156,15 @@ def write_report(
         "pooled over the attempts.",
         "",
     ]
+    if sweep_figure is not None:
+        lines += [
+            "All speeds side by side (same seeds and landing requests, only the speed changed):",
+            "",
+            sweep_table_markdown([SweepPoint(c.config.speed, c, f) for c, f in chases]),
+            "",
+            f"![chase against speed]({_link(sweep_figure, out_dir)})",
+            "",
+        ]
     for chase, files in chases:
         lines += chase_section(chase, files, out_dir)
     path = out_dir / "report.md"
