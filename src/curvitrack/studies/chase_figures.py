@@ -113,6 +113,7 @@ def write_speed_figure(path: str | Path, studies: list[tuple[float, object]]) ->
         landing.errorbar(x, rate, yerr=[rate - low, high - rate], fmt="o-", capsize=3,
                          label=method)  # fmt: skip
     tracking.axhline(0.5, color="0.4", lw=0.8, ls=":")
+    tracking.set_yscale("log")  # 0.25 vs 0.37 m and a lost deck metres away on one axis
     tracking.set_ylabel("median UAV-deck distance in turns [m]")
     tracking.set_title("tracking in turns (bars: quartiles)")
     landing.set_ylabel("successful first landings [%]")
