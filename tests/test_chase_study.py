@@ -146,6 +146,8 @@ def test_a_tiny_study_runs_both_methods_and_lands(tiny_study, tmp_path):
         assert s.counts["crashed"] == 0
         assert s.turn_samples > 0 and 0.0 < s.median_turn_distance < 2.0
         assert result.examples[method].seed == 0
+        # the paper's protocol: the UAV starts following, above the deck centre
+        assert result.examples[method].distance[0] < 0.1
     # CurviTrack lands from a request on the straight after the first turn (3 m/s)
     assert result.summaries["curvitrack"].counts["success"] == 1
     written = write_outputs(tmp_path, result)

@@ -14,9 +14,10 @@ SIZES: dict[str, dict[str, dict]] = {
     "default": {"prediction": {"duration": 120.0}, "chase": {"attempts": 50}},
     "quick": {"prediction": {"duration": 60.0}, "chase": {"attempts": 8}},
 }
-#: vessel speeds of the chase study [m/s]: 3 m/s, the paper's fastest water run (the study's
-#: default), and 4 m/s, where the turns (0.4 rad/s) start to separate the predictors.
-SPEEDS = (3.0, 4.0)
+#: vessel speeds of the chase study [m/s], fixed before they were measured: from 3 m/s, the
+#: paper's fastest water run (the study's default), in 0.5 m/s steps to 5 m/s, the paper's fastest
+#: chase; on the triangle the turn yaw rate is speed / 10 m, 0.3 to 0.5 rad/s.
+SPEEDS = (3.0, 3.5, 4.0, 4.5, 5.0)
 
 
 @click.command()

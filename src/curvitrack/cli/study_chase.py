@@ -51,11 +51,11 @@ def _parse_speeds(
 )
 @click.option(
     "--start",
-    type=click.Choice(["ahead", "following"]),
-    default="ahead",
+    type=click.Choice(["following", "ahead"]),
+    default="following",
     show_default=True,
-    help="Where each attempt's UAV starts: hovering ahead of the deck (it must acquire and catch "
-    "it), or already following (above the deck with its velocity; the paper's protocol).",
+    help="Where each attempt's UAV starts: already following (above the deck with its velocity; "
+    "the paper's protocol), or hovering ahead of the deck (it must acquire and catch it first).",
 )
 @click.option(
     "--config",
@@ -105,7 +105,7 @@ def chase(
         "speed": {"speed": speed},
         "sea_state": {"sea_state": sea_state},
         "lkf_sensors": {"baseline_sensors": lkf_sensors},
-        "start": {"chase": {"uav_start": start}},
+        "start": {"uav_start": start},
     }
     defaults: dict = {}
     given: dict = {}

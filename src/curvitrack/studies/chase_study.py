@@ -4,7 +4,8 @@ The vessel runs the triangle with 120 deg turns; the UAV follows it with one pre
 through the landing MPC and, at a random time, starts a landing. Every **attempt** is one seeded
 closed-loop run (:func:`curvitrack.sim.closed_loop.run_chase`, seed = base seed + attempt index):
 
-1. the UAV starts hovering ahead of the deck, acquires the marker and follows;
+1. the UAV starts following: at the follow height above the deck with its velocity (the paper's
+   protocol; ``uav_start="ahead"``: hovering ahead of the deck, it acquires the marker first);
 2. a landing is requested at a time drawn uniformly from ``landing_window`` (seeded by the
    attempt's seed, the same for every method); the mission starts it once the UAV has followed for
    its ``min_follow_time``: that start is the attempt;
@@ -71,6 +72,13 @@ class ChaseStudyConfig(Config):
         description="vessel speed [m/s]: the paper's fastest water run (sub-5 m USV, 3 m/s)",
     )
     sea_state: str = Field("vrx-task", description="wave preset (VRX task worlds)")
+    uav_start: Literal["following", "ahead"] = Field(
+        "following",
+        description="'following': every attempt's UAV starts at the follow height above the deck "
+        "with its velocity, the paper's protocol ('once the UAV was following the USV, the "
+        "mission controller initiated landing at a random time'); 'ahead': it starts hovering "
+        "ahead of the deck and must acquire and catch it first (ChaseConfig.uav_start)",
+    )
     landing_window: tuple[float, float] = Field(
         (10.0, 52.0),
         description="the landing request time is drawn uniformly from [start, end] [s]; the "
@@ -94,8 +102,8 @@ class ChaseStudyConfig(Config):
     )
     chase: ChaseConfig = Field(
         default_factory=ChaseConfig,
-        description="the closed loop (its scenario, vessel, speed, sea state, duration and "
-        "landing time are set by the study)",
+        description="the closed loop (its scenario, vessel, speed, sea state, UAV start, duration "
+        "and landing time are set by the study)",
     )
 
     @field_validator("methods")
@@ -130,6 +138,7 @@ class ChaseStudyConfig(Config):
             vessel=self.vessel,
             speed=self.speed,
             sea_state=self.sea_state,
+            uav_start=self.uav_start,
             landing_time=landing_time,
             duration=landing_time + self.landing_budget,
         )
