@@ -82,3 +82,14 @@ def test_the_baselines_can_fuse_four_sensors_and_curvitrack_refuses_gnss():
     assert r.distance[r.t > 3.0].max() < 0.5  # it follows on the fused estimate
     with pytest.raises(InputError, match="CurviTrack uses pose sensors only"):
         run_chase(four, "curvitrack", seed=2)
+
+
+def test_the_mission_gets_the_uav_response_time_from_its_velocity_gain():
+    from curvitrack.sim.closed_loop import vehicle_limits
+
+    config = ChaseConfig()
+    assert vehicle_limits(config).vertical_response_time == pytest.approx(
+        1.0 / config.uav.controller.kv_z
+    )
+    with pytest.raises(InputError, match="kv_z"):
+        vehicle_limits(build_config(ChaseConfig, {"uav": {"controller": {"kv_z": 0.0}}}))

@@ -36,6 +36,7 @@ VEHICLE = VehicleLimits(
     camera_fov_y_deg=42.0,
     camera_range=10.0,
     camera_height=0.1,
+    vertical_response_time=0.29,
 )
 
 
@@ -413,3 +414,17 @@ def test_bad_tick_inputs_are_errors_naming_what_is_wrong():
         mission.step(0.5, uav_state(), None, None)
     with pytest.raises(InputError, match="marker_seen_at"):
         mission.step(1.1, uav_state(), None, 2.0)
+
+
+def test_the_stopping_distance_counts_the_vehicle_response_and_bounds_the_commit_height():
+    from curvitrack.control.mission_config import stopping_distance
+
+    # v tau + v^2 / (2 a): 0.7 * 0.29 + 0.49 / 4
+    assert stopping_distance(0.7, VEHICLE) == pytest.approx(0.203 + 0.1225)
+    # 0.3 m covers v^2 / (2 a) = 0.12 m, but not the 0.2 m the UAV sinks while it responds
+    with pytest.raises(InputError, match=r"final_commit_height.*0\.33 m"):
+        LandingMission(MissionConfig(final_commit_height=0.3), VEHICLE, DT_P, STEPS)
+    LandingMission(MissionConfig(final_commit_height=0.35), VEHICLE, DT_P, STEPS)
+    # at 1 m/s the same vehicle needs 0.54 m
+    with pytest.raises(InputError, match="final_commit_height"):
+        LandingMission(MissionConfig(final_descent_speed=1.0), VEHICLE, DT_P, STEPS)

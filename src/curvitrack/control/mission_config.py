@@ -139,10 +139,12 @@ class MissionConfig(Config):
         "the J2 region below h_d = 1.1 m (paper, eq. of f)",
     )
     final_descent_speed: float = Field(
-        1.0,
+        0.7,
         gt=0.0,
         description="descent speed relative to the deck after the gate opened [m/s]; from the gate "
-        "height the final descent lasts ~1 s (chosen here)",
+        "height the final descent lasts ~1.4 s. Chosen here so that the UAV can stop within "
+        "0.33 m (final_commit_height) and an offset growing at 1 m/s after the gate is caught "
+        "above the commit height (at 1 m/s it needed 0.54 m to stop)",
     )
     touchdown_press: float = Field(
         0.1,
@@ -152,16 +154,18 @@ class MissionConfig(Config):
         "makes firm contact [m] (chosen here)",
     )
     final_commit_height: float = Field(
-        0.3,
+        0.4,
         gt=0.0,
         description="below this gear height above the deck the final descent is committed: marker "
         "loss and the offset check no longer abort it [m]. Below it the UAV cannot stop above the "
-        "deck any more (stopping from final_descent_speed takes v^2 / (2 a_z) = 0.25 m at 1 m/s "
-        "and the MRS 'fast' 2 m/s^2, plus the inner loop's lag), and the marker leaves the image "
-        "of a camera this close to it; an abort there would sink past the deck edge. Autopilots "
-        "do the same: PX4's precision landing continues its final approach without the target "
-        "below PLD_FAPPR_ALT, ArduPilot's stops using its sensor below PLND_ALT_CUTOFF (value "
-        "chosen here from the stopping distance)",
+        "deck any more: stopping from final_descent_speed takes v tau + v^2 / (2 a_z) = 0.33 m "
+        "at 0.7 m/s with the MRS 'fast' 2 m/s^2 and the simulated UAV's 0.29 s vertical response "
+        "(1 / kv_z; measured in a chase with the earlier 1 m/s and 0.3 m: an abort at 0.36 m, "
+        "sinking at 1.09 m/s, still touched down), plus ~0.07 m for the deck's heave; and the "
+        "marker leaves the image of a camera this close to it. Autopilots do the same: PX4's "
+        "precision landing continues its final approach without the target below PLD_FAPPR_ALT, "
+        "ArduPilot's stops using its sensor below PLND_ALT_CUTOFF (value chosen here from the "
+        "stopping distance)",
     )
     view_margin: float = Field(
         0.3,
@@ -289,6 +293,21 @@ class VehicleLimits(Config):
     camera_height: float = Field(
         ge=0.0, description="height of the camera above the bottom of the landing gear [m]"
     )
+    vertical_response_time: float = Field(
+        ge=0.0,
+        description="time constant of the vehicle's vertical velocity response to its reference "
+        "[s] (e.g. 1 / the velocity gain of its position controller); while the vehicle lags by "
+        "it, a stop from v takes v * this longer than v^2 / (2 a_z)",
+    )
+
+
+def stopping_distance(speed: float, vehicle: VehicleLimits) -> float:
+    """Distance [m] the vehicle sinks while it stops a descent at ``speed`` [m/s]: its velocity
+    lags the reference by ``vertical_response_time`` and the reference decelerates at the
+    vertical acceleration bound, d = v tau + v^2 / (2 a_z)."""
+    return speed * vehicle.vertical_response_time + speed**2 / (
+        2.0 * vehicle.max_vertical_acceleration
+    )
 
 
 def footprint_half_width(height: float, fov_deg: float) -> float:
@@ -332,13 +351,14 @@ def check_feasible(mission: MissionConfig, vehicle: VehicleLimits) -> None:
                 f"{name}: the camera ({distance:.2f} m above the deck) cannot see the marker "
                 f"beyond its range {vehicle.camera_range} m"
             )
-    stopping = mission.final_descent_speed**2 / (2.0 * vehicle.max_vertical_acceleration)
+    stopping = stopping_distance(mission.final_descent_speed, vehicle)
     if mission.final_commit_height < stopping:
         problems.append(
             f"final_commit_height: {mission.final_commit_height} m is below the "
             f"{stopping:.2f} m the vehicle needs to stop from final_descent_speed "
-            f"{mission.final_descent_speed} m/s at {vehicle.max_vertical_acceleration} m/s^2: an "
-            "abort there would sink past the deck"
+            f"{mission.final_descent_speed} m/s (at {vehicle.max_vertical_acceleration} m/s^2, "
+            f"responding in {vehicle.vertical_response_time} s): an abort there would still "
+            "touch down, off the deck if it drifts"
         )
     if mission.final_commit_height >= mission.gate_height:
         problems.append(

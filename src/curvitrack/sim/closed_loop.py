@@ -282,6 +282,12 @@ def vehicle_limits(config: ChaseConfig) -> VehicleLimits:
     """What the simulated UAV can do, from the MPC's constraint set and the AprilTag camera."""
     limits = config.mpc.constraints
     camera = config.apriltag.camera
+    velocity_gain = config.uav.controller.kv_z
+    if velocity_gain <= 0.0:
+        raise InputError(
+            "uav.controller.kv_z must be > 0: without a vertical velocity gain the UAV cannot "
+            "stop a descent"
+        )
     return VehicleLimits(
         max_horizontal_speed=limits.horizontal.speed,
         max_horizontal_acceleration=limits.horizontal.acceleration,
@@ -291,6 +297,7 @@ def vehicle_limits(config: ChaseConfig) -> VehicleLimits:
         camera_fov_y_deg=camera.fov_narrow_deg,
         camera_range=camera.max_range,
         camera_height=config.mission.gear_height,  # the camera sits at the UAV's origin
+        vertical_response_time=1.0 / velocity_gain,
     )
 
 
