@@ -428,3 +428,25 @@ def test_the_stopping_distance_counts_the_vehicle_response_and_bounds_the_commit
     # at 1 m/s the same vehicle needs 0.54 m
     with pytest.raises(InputError, match="final_commit_height"):
         LandingMission(MissionConfig(final_descent_speed=1.0), VEHICLE, DT_P, STEPS)
+
+
+def test_a_marker_lost_in_the_final_descent_stops_it_above_the_commit_height():
+    """The final descent goes on only while the marker is seen: lost 0.2 s after the gate, the
+    reference holds its height (above the commit height) until the 0.5 s abort, which climbs."""
+    mission, deck = new_mission(), StraightDeck()
+    mission.start_landing()
+    fly(mission, deck, 0.0, 12.0, perfect_tracker)
+    gate_t = next(e.t for e in mission.events if e.kind == "gate_open")
+    lost_at = gate_t + 0.2
+    mission2 = new_mission()
+    mission2.start_landing()
+    outputs = fly(mission2, deck, 0.0, 12.0, perfect_tracker, lambda t: min(t, lost_at))
+    assert mission2.attempts[0].outcome == "abort"
+    abort_t = next(e.t for e in mission2.events if e.kind == "abort")
+    heights = [
+        out.reference[0, Z] - deck.forecast(t).z[0] - mission2.config.gear_height
+        for t, out in outputs
+        if lost_at + mission2.config.gate_marker_age + 2 * TICK <= t < abort_t
+    ]
+    assert heights and max(heights) - min(heights) < 1e-9  # held, not descending blind
+    assert min(heights) > mission2.config.final_commit_height

@@ -331,7 +331,9 @@ class LandingMission:
 
     def _landing(self, t, dt, state, forecast, age, estimate, rangefinder_height) -> None:
         c = self.config
-        committed = self.phase is LandingPhase.FINAL and estimate.height <= c.final_commit_height
+        # committed once the reference has come down to the commit height; it only comes down
+        # while the marker is seen, so a UAV that overshoots it while stopping is not committed
+        committed = self.phase is LandingPhase.FINAL and self._profile_h <= c.final_commit_height
         if committed:
             self._profile_h = max(-c.touchdown_press, self._profile_h - c.final_descent_speed * dt)
             self._check_touchdown(t, estimate)
@@ -358,7 +360,13 @@ class LandingMission:
                 self.phase = LandingPhase.FINAL
             return
         if self.phase is LandingPhase.FINAL:
-            self._profile_h = max(-c.touchdown_press, self._profile_h - c.final_descent_speed * dt)
+            # descend only while the marker is seen: a marker lost in the final descent stops it
+            # there (the UAV sinks its stopping distance), it is not flown blind into the
+            # commit height while the abort timer runs
+            if age <= c.gate_marker_age:
+                self._profile_h = max(
+                    -c.touchdown_press, self._profile_h - c.final_descent_speed * dt
+                )
             if estimate.offset > c.final_abort_offset:
                 self._abort(
                     t, estimate, f"offset {estimate.offset:.2f} m above {c.final_abort_offset} m"

@@ -189,8 +189,9 @@ class MissionConfig(Config):
     gate_marker_age: float = Field(
         0.1,
         gt=0.0,
-        description="the gate opens only when the marker was seen within this time [s] (chosen "
-        "here)",
+        description="the gate opens, and the final descent goes on above the commit height, only "
+        "while the marker was seen within this time [s] (chosen here: one missed 30 Hz frame plus "
+        "the 40 ms latency)",
     )
     final_abort_offset: float = Field(
         0.6,
