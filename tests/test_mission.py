@@ -443,10 +443,14 @@ def test_a_marker_lost_in_the_final_descent_stops_it_above_the_commit_height():
     outputs = fly(mission2, deck, 0.0, 12.0, perfect_tracker, lambda t: min(t, lost_at))
     assert mission2.attempts[0].outcome == "abort"
     abort_t = next(e.t for e in mission2.events if e.kind == "abort")
-    heights = [
-        out.reference[0, Z] - deck.forecast(t).z[0] - mission2.config.gear_height
+    held = [
+        (t, out.reference[:, Z] - deck.forecast(t).z - mission2.config.gear_height, out.deck_vz)
         for t, out in outputs
         if lost_at + mission2.config.gate_marker_age + 2 * TICK <= t < abort_t
     ]
-    assert heights and max(heights) - min(heights) < 1e-9  # held, not descending blind
-    assert min(heights) > mission2.config.final_commit_height
+    assert held
+    heights = np.concatenate([h for _, h, _ in held])
+    # held over the whole horizon, J2 matching the deck's own heave: not descending blind
+    assert np.ptp(heights) < 1e-9 and heights.min() > mission2.config.final_commit_height
+    for t, _, deck_vz in held:
+        np.testing.assert_allclose(deck_vz, deck.forecast(t).vz, atol=1e-12)

@@ -224,6 +224,7 @@ class LandingMission:
         )
         self._last_deck: tuple[float, float, float] | None = None
         self._wait_height = self.config.gate_height  # where descent and hold wait [m]
+        self._final_descending = True  # False while a lost marker holds the final descent
         self._brake_from: NDArray[np.float64] | None = None
         self._search_centre: tuple[float, float] | None = None
 
@@ -335,6 +336,7 @@ class LandingMission:
         # while the marker is seen, so a UAV that overshoots it while stopping is not committed
         committed = self.phase is LandingPhase.FINAL and self._profile_h <= c.final_commit_height
         if committed:
+            self._final_descending = True
             self._profile_h = max(-c.touchdown_press, self._profile_h - c.final_descent_speed * dt)
             self._check_touchdown(t, estimate)
             return
@@ -363,7 +365,8 @@ class LandingMission:
             # descend only while the marker is seen: a marker lost in the final descent stops it
             # there (the UAV sinks its stopping distance), it is not flown blind into the
             # commit height while the abort timer runs
-            if age <= c.gate_marker_age:
+            self._final_descending = age <= c.gate_marker_age
+            if self._final_descending:
                 self._profile_h = max(
                     -c.touchdown_press, self._profile_h - c.final_descent_speed * dt
                 )
@@ -487,10 +490,14 @@ class LandingMission:
             h = np.minimum(c.follow_height, self._profile_h + c.climb_speed * tau)
             dh = np.where(h < c.follow_height, c.climb_speed, 0.0)
             return self._track(forecast, state, h, dh), None, None
-        if self.mode is Mode.TOUCHDOWN or self.phase is LandingPhase.FINAL:
+        final = self.phase is LandingPhase.FINAL
+        if self.mode is Mode.TOUCHDOWN or (final and self._final_descending):
             # the approach speed is kept until contact (the world, not the profile, ends it)
             h = np.maximum(-c.touchdown_press, self._profile_h - c.final_descent_speed * tau)
             dh = np.full_like(tau, -c.final_descent_speed)
+        elif final:  # the marker is lost: hold where the final descent stopped
+            h = np.full_like(tau, self._profile_h)
+            dh = np.zeros_like(tau)
         else:  # descent or hold: the profile moves towards the waiting height and stays there
             target = self._wait_height
             if self._profile_h > target:
