@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import FormatStrFormatter
 
 from curvitrack.plotting import new_figure, save_figure
 
@@ -114,6 +115,8 @@ def write_speed_figure(path: str | Path, studies: list[tuple[float, object]]) ->
                          label=method)  # fmt: skip
     tracking.axhline(0.5, color="0.4", lw=0.8, ls=":")
     tracking.set_yscale("log")  # 0.25 vs 0.37 m and a lost deck metres away on one axis
+    for axis in (tracking.yaxis.set_major_formatter, tracking.yaxis.set_minor_formatter):
+        axis(FormatStrFormatter("%.2g"))
     tracking.set_ylabel("median UAV-deck distance in turns [m]")
     tracking.set_title("tracking in turns (bars: quartiles)")
     landing.set_ylabel("successful first landings [%]")
