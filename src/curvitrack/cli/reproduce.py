@@ -27,7 +27,7 @@ SPEEDS = (3.0, 3.5, 4.0, 4.5, 5.0)
     type=click.Path(file_okay=False, path_type=Path),
     help="Folder for report.md, prediction/ and chase/.",
 )
-@click.option("--quick", is_flag=True, help="A small run (about 3 minutes on 2 cores).")
+@click.option("--quick", is_flag=True, help="A small run (under a minute on 2 cores).")
 @click.option(
     "--attempts", type=int, default=None, help="Chase attempts per method (overrides the size)."
 )
