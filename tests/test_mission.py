@@ -454,3 +454,39 @@ def test_a_marker_lost_in_the_final_descent_stops_it_above_the_commit_height():
     assert np.ptp(heights) < 1e-9 and heights.min() > mission2.config.final_commit_height
     for t, _, deck_vz in held:
         np.testing.assert_allclose(deck_vz, deck.forecast(t).vz, atol=1e-12)
+
+
+def test_the_commit_height_counts_the_uav_not_the_reference_leading_it():
+    """A UAV lagging 0.25 m behind its descending reference is not committed when the reference
+    passes the commit height: a marker lost then holds it where it is and the 0.5 s rule aborts."""
+
+    def lagging(t, out):
+        if out is None:
+            return uav_state(z=3.2)
+        state = out.reference[0].copy()
+        state[Z] += 0.25
+        return state
+
+    mission, deck = new_mission(), StraightDeck()
+    mission.start_landing()
+    outputs = fly(mission, deck, 0.0, 12.0, lagging)
+    commit = mission.config.final_commit_height
+    gear = mission.config.gear_height
+    lost_at = next(
+        t
+        for t, out in outputs
+        if out.phase is not None
+        and out.phase.name == "FINAL"
+        and out.reference[0, Z] - deck.forecast(t).z[0] - gear < commit - 0.1
+    )
+    mission2 = new_mission()
+    mission2.start_landing()
+    outputs2 = fly(mission2, deck, 0.0, 12.0, lagging, lambda t: min(t, lost_at))
+    assert mission2.attempts[0].outcome == "abort"
+    # the held reference is where the UAV was (above the commit height), not below it
+    held = [
+        out.reference[0, Z] - deck.forecast(t).z[0] - gear
+        for t, out in outputs2
+        if lost_at + mission2.config.gate_marker_age + 2 * TICK <= t and out.mode is Mode.LANDING
+    ]
+    assert held and min(held) > commit

@@ -225,6 +225,7 @@ class LandingMission:
         self._last_deck: tuple[float, float, float] | None = None
         self._wait_height = self.config.gate_height  # where descent and hold wait [m]
         self._final_descending = True  # False while a lost marker holds the final descent
+        self._committed = False  # the final descent went below the commit height, marker seen
         self._brake_from: NDArray[np.float64] | None = None
         self._search_centre: tuple[float, float] | None = None
 
@@ -332,11 +333,7 @@ class LandingMission:
 
     def _landing(self, t, dt, state, forecast, age, estimate, rangefinder_height) -> None:
         c = self.config
-        # committed once the reference has come down to the commit height; it only comes down
-        # while the marker is seen, so a UAV that overshoots it while stopping is not committed
-        committed = self.phase is LandingPhase.FINAL and self._profile_h <= c.final_commit_height
-        if committed:
-            self._final_descending = True
+        if self._committed:
             self._profile_h = max(-c.touchdown_press, self._profile_h - c.final_descent_speed * dt)
             self._check_touchdown(t, estimate)
             return
@@ -365,11 +362,18 @@ class LandingMission:
             # descend only while the marker is seen: a marker lost in the final descent stops it
             # there (the UAV sinks its stopping distance), it is not flown blind into the
             # commit height while the abort timer runs
-            self._final_descending = age <= c.gate_marker_age
-            if self._final_descending:
+            seen = age <= c.gate_marker_age
+            if seen:
                 self._profile_h = max(
                     -c.touchdown_press, self._profile_h - c.final_descent_speed * dt
                 )
+                # committed only by the UAV's own height, with the marker in view
+                self._committed = estimate.height <= c.final_commit_height
+            elif self._final_descending:
+                # lost: hold where the UAV is (the profile leads it); it stops within its
+                # stopping distance, above the deck since it is above the commit height
+                self._profile_h = max(self._profile_h, estimate.height)
+            self._final_descending = seen
             if estimate.offset > c.final_abort_offset:
                 self._abort(
                     t, estimate, f"offset {estimate.offset:.2f} m above {c.final_abort_offset} m"
@@ -449,6 +453,7 @@ class LandingMission:
     def _enter(self, mode: Mode, t: float) -> None:
         self.mode, self._mode_since = mode, t
         self.phase = None
+        self._committed, self._final_descending = False, True
         self._brake_from = None
         if mode is Mode.SEARCH:
             self._search_centre = None
