@@ -82,7 +82,7 @@ def reproduce(
         prediction_table=prediction_study.table_markdown(prediction),
         prediction_header=header,
         prediction_figure=prediction_files["figure"],
-        chases=[(p.result, p.files) for p in points],
+        chases=points,
         sweep_figure=sweep_figure,
         command=f"curvitrack reproduce --out {out}{' --quick' if quick else ''} "
         f"--attempts {attempts} --workers {workers} --seed {seed}",

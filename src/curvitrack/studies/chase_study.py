@@ -311,6 +311,13 @@ class ChaseStudyResult:
         return {method: s.as_json() for method, s in self.summaries.items()}
 
 
+def check_study(config: ChaseStudyConfig) -> None:
+    """Raise :class:`InputError` before any run if a method's closed loop is not feasible
+    (:func:`~curvitrack.sim.closed_loop.check_chase`: vessel, UAV and mission limits)."""
+    for method in config.methods:
+        check_chase(config.chase_config(config.landing_window[1], method))
+
+
 def _job(args: tuple[ChaseStudyConfig, str, int, bool]):
     return run_attempt(*args)
 
@@ -336,8 +343,7 @@ def run_chase_study(
         raise InputError(f"workers must be >= 1, got {workers}")
     if not 0 <= example_index < config.attempts:
         raise InputError(f"example_index must be in [0, {config.attempts}), got {example_index}")
-    for method in config.methods:
-        check_chase(config.chase_config(config.landing_window[1], method))
+    check_study(config)
     start = time.perf_counter()
     jobs = [
         (config, method, index, index == example_index)
@@ -368,6 +374,21 @@ def _fmt(value: float, digits: int = 2) -> str:
     return "-" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
 
 
+def outcome_counts(s: MethodSummary) -> str:
+    """``success / aborted / crashed / missed / unfinished of N`` of one method."""
+    c = s.counts
+    return (
+        f"{c['success']} / {c['aborted']} / {c['crashed']} / {c['missed']} / "
+        f"{c['unfinished']} of {s.attempts}"
+    )
+
+
+def success_rate(s: MethodSummary) -> str:
+    """The success share with its 95 % Wilson interval, in percent."""
+    low, high = s.success_interval
+    return f"{100 * s.counts['success'] / s.attempts:.0f} % [{100 * low:.0f}, {100 * high:.0f}]"
+
+
 def table_markdown(result: ChaseStudyResult) -> str:
     """The study's table with the paper's numbers beside ours."""
     lines = [
@@ -382,17 +403,11 @@ def table_markdown(result: ChaseStudyResult) -> str:
         paper_w = paper.get("within_1_0")
         paper_s = paper.get("success")
         paper_rate = f"{paper_s}/{PAPER['attempts']}" if paper_s else "-"
-        c = s.counts
-        low, high = s.success_interval
         lines.append(
             f"| {method} | {_fmt(s.median_turn_distance)} ({_fmt(paper_d)}) "
             f"| {_fmt(100 * s.within_0_5, 0)} % "
             f"| {_fmt(100 * s.within_1_0, 0)} % ({'~80 %' if paper_w else '-'}) "
-            f"| {c['success']} / {c['aborted']} / {c['crashed']} / {c['missed']} / "
-            f"{c['unfinished']} of "
-            f"{s.attempts} "
-            f"| {100 * c['success'] / s.attempts:.0f} % [{100 * low:.0f}, {100 * high:.0f}] "
-            f"({paper_rate}) "
+            f"| {outcome_counts(s)} | {success_rate(s)} ({paper_rate}) "
             f"| {_fmt(s.mean_time_to_land, 1)} | {s.landed_in_run} of {s.attempts} |"
         )
     return "\n".join(lines)

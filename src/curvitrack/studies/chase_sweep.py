@@ -20,7 +20,10 @@ from curvitrack.errors import InputError
 from curvitrack.studies.chase_study import (
     ChaseStudyConfig,
     ChaseStudyResult,
+    check_study,
+    outcome_counts,
     run_chase_study,
+    success_rate,
     write_outputs,
 )
 
@@ -63,16 +66,13 @@ def run_speed_sweep(
 ) -> list[SweepPoint]:
     """Run ``config`` at each speed and write each study's outputs to :func:`speed_folder`.
 
-    Every speed is checked (vessel and UAV limits, :func:`~curvitrack.sim.closed_loop.
-    check_chase`) before the first run. ``announce(speed)`` is called before each study.
+    Every speed is checked (vessel and UAV limits, :func:`~curvitrack.studies.chase_study.
+    check_study`) before the first run. ``announce(speed)`` is called before each study.
     """
-    from curvitrack.sim.closed_loop import check_chase
-
     values = check_speeds(speeds)
     configs = [config.model_copy(update={"speed": v}) for v in values]
     for study in configs:
-        for method in study.methods:
-            check_chase(study.chase_config(study.landing_window[1], method))
+        check_study(study)
     points = []
     for speed, study in zip(values, configs, strict=True):
         if announce is not None:
@@ -102,14 +102,10 @@ def sweep_table_markdown(points: Sequence[SweepPoint]) -> str:
     for p in points:
         radius = p.result.config.chase.vessel_sim.geometry.triangle_radius
         for method, s in p.result.summaries.items():
-            c = s.counts
-            low, high = s.success_interval
             lines.append(
                 f"| {p.speed:g} | {p.speed / radius:.2f} | {method} "
                 f"| {s.median_turn_distance:.2f} | {100 * s.within_0_5:.0f} % "
-                f"| {c['success']} / {c['aborted']} / {c['crashed']} / {c['missed']} / "
-                f"{c['unfinished']} of {s.attempts} "
-                f"| {100 * c['success'] / s.attempts:.0f} % [{100 * low:.0f}, {100 * high:.0f}] |"
+                f"| {outcome_counts(s)} | {success_rate(s)} |"
             )
     return "\n".join(lines)
 

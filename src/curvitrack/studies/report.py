@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -111,7 +112,7 @@ def write_report(
     prediction_table: str,
     prediction_header: str,
     prediction_figure: Path,
-    chases: list[tuple[ChaseStudyResult, dict[str, Path]]],
+    chases: Sequence[SweepPoint],
     sweep_figure: Path | None = None,
     command: str,
     timings: dict[str, float],
@@ -121,8 +122,8 @@ def write_report(
     Args:
         prediction_table: the prediction study's Markdown table (paper's Table I beside ours).
         prediction_header: one paragraph on what the prediction study simulated.
-        prediction_figure: its PNG; chases: each chase study with its written files (linked
-            relative to ``out_dir``), one per vessel speed.
+        prediction_figure: its PNG; chases: the chase study at each vessel speed with its
+            written files (linked relative to ``out_dir``).
         sweep_figure: the figure of all chase studies against speed (``chase_sweep``), if any.
         command: the command line that produced the report.
         timings: wall time per part [s].
@@ -160,13 +161,13 @@ def write_report(
         lines += [
             "All speeds side by side (same seeds and landing requests, only the speed changed):",
             "",
-            sweep_table_markdown([SweepPoint(c.config.speed, c, f) for c, f in chases]),
+            sweep_table_markdown(chases),
             "",
             f"![chase against speed]({_link(sweep_figure, out_dir)})",
             "",
         ]
-    for chase, files in chases:
-        lines += chase_section(chase, files, out_dir)
+    for point in chases:
+        lines += chase_section(point.result, point.files, out_dir)
     path = out_dir / "report.md"
     out_dir.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines))
