@@ -16,7 +16,7 @@ from tests.vehicles import T650_LIMITS as VEHICLE
 
 from curvitrack.control.autopilot import Autopilot
 from curvitrack.control.autopilot_config import AutopilotConfig
-from curvitrack.control.mission import DeckForecast, Mode
+from curvitrack.control.mission import DeckForecast, MissionInputs, Mode
 from curvitrack.control.mpc import MPCResult
 from curvitrack.control.uav_model import N_STATES
 from curvitrack.control.uav_model import UavState as S
@@ -226,9 +226,16 @@ def test_an_mpc_fallback_is_the_missions_to_handle(monkeypatch):
     monkeypatch.setattr(autopilot.mpc, "solve", fallback)
     command = autopilot.tick(3.0, over_the_deck(3.0))
     assert command.braking and command.mode is Mode.BRAKE
-    velocity, rate = autopilot.mission.brake_command()
+    # the mission's braking line from the state at the failure, one command period ahead
+    lookahead = autopilot.config.mpc.dt_p * autopilot.config.mpc.command_lookahead_steps
+    velocity, rate = autopilot.mission.brake_command(3.0, over_the_deck(3.0), lookahead)
     np.testing.assert_array_equal(command.velocity, velocity)
     assert command.heading_rate == rate
+    # and what the MPC is asked to track next: row 0 of a tick at 3.04 s lies 0.05 s ahead
+    next_reference = autopilot.mission.update(
+        MissionInputs(3.04, over_the_deck(3.0), None, autopilot.marker_seen_at, None)
+    ).reference
+    np.testing.assert_allclose(next_reference[0, [S.VX, S.VY, S.VZ]], velocity, atol=1e-12)
     assert autopilot.failures == ["3.00 mpc: fallback: test"]
 
 

@@ -313,8 +313,12 @@ def test_failure_brakes_and_climbs_then_searches():
     assert speed[0] < np.hypot(state[VX], state[VY]) and np.all(np.diff(speed) <= 1e-12)
     assert speed[-1] < speed[0]
     assert np.all(np.diff(out.reference[:, Z]) >= 0) and out.reference[-1, Z] > state[Z]
-    velocity, rate = mission.brake_command()
-    assert np.allclose(velocity[:2], 0.0) and velocity[2] > 0 and rate == 0.0
+    # the failure's command is the same braking line, e.g. 0.05 s ahead = the reference's row 4
+    velocity, rate = mission.brake_command(3.05, state, 0.05)
+    np.testing.assert_allclose(velocity, out.reference[4, [VX, VY, VZ]], atol=1e-12)
+    assert velocity[2] > 0 and rate == 0.0
+    with pytest.raises(InputError, match="lookahead"):
+        mission.brake_command(3.05, state, math.nan)
     t = 3.02 + mission.config.failure_brake_time + TICK
     out = mission.step(t, state, deck.forecast(t), t)
     assert out.mode in (Mode.SEARCH, Mode.FOLLOW)

@@ -17,6 +17,7 @@ from curvitrack.control.mission_references import (
 )
 from curvitrack.control.uav_model import N_STATES
 from curvitrack.control.uav_model import UavState as S
+from curvitrack.errors import InputError
 
 TAU = 0.01 * np.arange(1, 101)
 
@@ -57,16 +58,42 @@ def forecast(heading: float) -> DeckForecast:
     )  # fmt: skip
 
 
-def test_deck_tracking_puts_the_gear_at_the_profile_height_and_unwraps_the_heading():
+def test_deck_tracking_puts_the_uav_at_the_profile_height_and_unwraps_the_heading():
     h, dh = HeightProfile(1.0, 0.5, 0.4, 0.6).sample(TAU)
-    ref = track_deck(forecast(math.pi - 0.05), -math.pi + 0.05, 0.3, h, dh)
+    ref = track_deck(forecast(math.pi - 0.05), -math.pi + 0.05, 0.3 + h, dh)
     assert ref.shape == (len(TAU), N_STATES)
     np.testing.assert_allclose(ref[:, S.Z], 0.2 + 0.3 + h)
     np.testing.assert_allclose(ref[:, S.VZ], 0.1 + dh)
     np.testing.assert_allclose(ref[:, S.VX], 3.0)
-    np.testing.assert_allclose(ref[:, S.AX], 0.0, atol=1e-12)
+    np.testing.assert_allclose(ref[:, [S.AX, S.AY, S.AZ, S.HEADING_ACC]], 0.0, atol=1e-12)
     # the deck heads just below +pi, the UAV just above -pi: within pi of the UAV's heading
     np.testing.assert_allclose(ref[:, S.HEADING], -math.pi - 0.05)
+
+
+def test_deck_tracking_differentiates_the_decks_velocities_and_turn_rate():
+    t = 10.0 + TAU
+    w = 0.4  # a deck on a 5 m circle at 0.4 rad/s, heaving at 0.1 m amplitude over 2 pi / 1.5 s
+    deck = DeckForecast(
+        t=t, x=5 * np.cos(w * t), y=5 * np.sin(w * t), z=0.1 * np.sin(1.5 * t),
+        vx=-5 * w * np.sin(w * t), vy=5 * w * np.cos(w * t), vz=0.15 * np.cos(1.5 * t),
+        heading=w * t + math.pi / 2, heading_rate=0.1 * t,
+    )  # fmt: skip
+    ref = track_deck(deck, deck.heading[0], 3.0)
+    inner = slice(1, -1)  # central differences: second-order exact inside
+    np.testing.assert_allclose(ref[inner, S.AX], -5 * w**2 * np.cos(w * t[inner]), atol=1e-4)
+    np.testing.assert_allclose(ref[inner, S.AY], -5 * w**2 * np.sin(w * t[inner]), atol=1e-4)
+    np.testing.assert_allclose(ref[inner, S.AZ], -0.225 * np.sin(1.5 * t[inner]), atol=1e-4)
+    np.testing.assert_allclose(ref[:, S.HEADING_ACC], 0.1, atol=1e-9)
+    np.testing.assert_allclose(ref[:, S.Z], deck.z + 3.0)
+
+
+@pytest.mark.parametrize(
+    ("height", "rate", "field"),
+    [(math.nan, 0.0, "height"), (1.0, np.full(3, 0.1), "rate"), ("high", 0.0, "height")],
+)
+def test_deck_tracking_refuses_a_bad_height_or_rate(height, rate, field):
+    with pytest.raises(InputError, match=field):
+        track_deck(forecast(0.0), 0.0, height, rate)
 
 
 def test_the_search_spiral_flies_at_its_speed_within_its_radius():

@@ -13,7 +13,6 @@ from curvitrack.control import (
     LandingMPC,
     MPCConfig,
     TripleIntegratorModel,
-    reference_from_prediction,
 )
 from curvitrack.errors import InputError
 
@@ -244,6 +243,11 @@ def test_solver_failure_returns_a_finite_braking_command(make_mpc):
     speed_now = np.abs(state[[1, 4, 7]])
     assert np.all(np.abs(result.velocity_command) <= speed_now + 1e-12)  # braking, not speeding up
     assert result.max_violation <= 1e-9
+    # the project's one braking rule: the braking line at the horizontal acceleration bound
+    speed = np.hypot(result.states[:, 1], result.states[:, 4])
+    bound = mpc.config.constraints.horizontal.acceleration
+    np.testing.assert_allclose(speed, np.hypot(6.0, 3.0) - bound * 0.01 * np.arange(1, MP + 1))
+    np.testing.assert_allclose(result.states[:, 6], state[6])  # height held
 
 
 @pytest.mark.parametrize(
@@ -315,23 +319,6 @@ def test_config_names_constraint_sets_and_rejects_unknown_ones():
         build_config(MPCConfig, {"control_horizon": 200})
     custom = build_config(MPCConfig, {"constraints": LOOSE.model_dump()})
     assert custom.constraints.vertical.jerk == 1e6
-
-
-def test_reference_from_prediction_fills_the_columns():
-    n, dt = MP, 0.01
-    t = np.arange(1, n + 1) * dt
-    positions = np.stack([5 * t, np.zeros(n), 0.1 * t], axis=1)
-    velocities = np.tile([5.0, 0.0, 0.1], (n, 1))
-    headings = math.pi - 0.01 + 0.5 * t  # crosses +-pi
-    headings = (headings + math.pi) % (2 * math.pi) - math.pi
-    reference = reference_from_prediction(positions, velocities, headings, 2.0, dt)
-    np.testing.assert_allclose(reference[:, [0, 3]], positions[:, :2])
-    np.testing.assert_allclose(reference[:, 6], positions[:, 2] + 2.0)
-    np.testing.assert_allclose(reference[:, [1, 4, 7]], velocities)
-    np.testing.assert_allclose(reference[:, [2, 5, 8]], 0.0, atol=1e-12)
-    np.testing.assert_allclose(reference[:, 10], 0.5, atol=1e-9)  # rate of the unwrapped heading
-    with pytest.raises(ValueError, match="velocities"):
-        reference_from_prediction(positions, velocities[:-1], headings, 2.0, dt)
 
 
 def landing_scenario(steps=8, landing_from=3):

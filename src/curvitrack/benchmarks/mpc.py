@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from pydantic import Field
 
 from curvitrack.configbase import Config
-from curvitrack.control import LandingMPC, MPCConfig, reference_from_prediction
+from curvitrack.control import DeckForecast, LandingMPC, MPCConfig, track_deck
 from curvitrack.control.mpc import MPCResult
 from curvitrack.control.uav_model import N_STATES, POSITION
 
@@ -68,20 +68,25 @@ class MPCBenchmarkConfig(Config):
     )
 
 
-def deck_motion(config: MPCBenchmarkConfig, t: NDArray[np.float64]):
-    """Deck positions (N, 3) [m], velocities (N, 3) [m/s] and headings (N,) [rad] at times t [s]."""
+def deck_motion(config: MPCBenchmarkConfig, t: NDArray[np.float64]) -> DeckForecast:
+    """The figure-8 deck's motion at times t [s] (world ENU, SI units; heading along the track)."""
     w = 2.0 * math.pi / config.lap_time_s
     a = config.figure8_size_m
     wh = 2.0 * math.pi / config.heave_period_s
     h = config.heave_amplitude_m
-    positions = np.stack(
-        [a * np.sin(w * t), 0.5 * a * np.sin(2 * w * t), h * np.sin(wh * t)], axis=1
+    vx, vy = a * w * np.cos(w * t), a * w * np.cos(2 * w * t)
+    ax, ay = -a * w**2 * np.sin(w * t), -2.0 * a * w**2 * np.sin(2 * w * t)
+    return DeckForecast(
+        t=t,
+        x=a * np.sin(w * t),
+        y=0.5 * a * np.sin(2 * w * t),
+        z=h * np.sin(wh * t),
+        vx=vx,
+        vy=vy,
+        vz=h * wh * np.cos(wh * t),
+        heading=np.arctan2(vy, vx),
+        heading_rate=(vx * ay - vy * ax) / (vx**2 + vy**2),
     )
-    velocities = np.stack(
-        [a * w * np.cos(w * t), a * w * np.cos(2 * w * t), h * wh * np.cos(wh * t)], axis=1
-    )
-    headings = np.arctan2(velocities[:, 1], velocities[:, 0])
-    return positions, velocities, headings
 
 
 #: The solvers compared: name -> (solver, split_axes); the first one drives the plant.
@@ -123,22 +128,17 @@ def _closed_loop(
     horizon = np.arange(1, cfg.prediction_horizon + 1) * cfg.dt_p
     period_steps = round(config.control_period_s / cfg.dt_p)
     landing_start = round(config.steps * (1.0 - config.landing_fraction))
-    positions, _, _ = deck_motion(config, np.array([0.0]))
+    start = deck_motion(config, np.array([0.0]))
     state = np.zeros(N_STATES)
-    state[POSITION] = [
-        positions[0, 0] - 5.0,
-        positions[0, 1] - 5.0,
-        config.follow_height_m + 2.0,
-        0.0,
-    ]
+    state[POSITION] = [start.x[0] - 5.0, start.y[0] - 5.0, config.follow_height_m + 2.0, 0.0]
     problems, results = [], []
     for step in range(config.steps):
         t = step * config.control_period_s
-        positions, velocities, headings = deck_motion(config, t + horizon)
+        forecast = deck_motion(config, t + horizon)
         landing = step >= landing_start
         height = 0.0 if landing else config.follow_height_m
-        reference = reference_from_prediction(positions, velocities, headings, height, cfg.dt_p)
-        deck = (positions[:, 2], velocities[:, 2]) if landing else (None, None)
+        reference = track_deck(forecast, float(state[POSITION[3]]), height)
+        deck = (forecast.z, forecast.vz) if landing else (None, None)
         previous = mpc.previous_inputs
         result = mpc.solve(state, reference, *deck)
         problems.append(_Problem(state, reference, deck, previous))

@@ -33,9 +33,10 @@ _EXPORTS = {
     "TripleIntegratorModel": "uav_model",
     "UavState": "uav_model",
     "VehicleLimits": "mission_config",
+    "HeightProfile": "mission_references",
     "axis_matrices": "uav_model",
     "constraint_set": "constraints",
-    "reference_from_prediction": "mpc",
+    "track_deck": "mission_references",
 }
 __all__ = sorted([*_EXPORTS, "LandingCostConfig", "landing_cost", "landing_weight"])
 __getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -113,6 +113,8 @@ class Autopilot:
         self.config = config
         self.mpc = LandingMPC(config.mpc)
         self._tau = config.mpc.dt_p * np.arange(1, config.mpc.prediction_horizon + 1)
+        #: the MPC command's time ahead [s]; a failure's brake command is taken as far ahead
+        self._lookahead = config.mpc.dt_p * config.mpc.command_lookahead_steps
         self.reset()
 
     def reset(self) -> None:
@@ -179,7 +181,7 @@ class Autopilot:
         )
         if braking:
             self._fail(t, "mpc", status)
-            velocity, rate = self.mission.brake_command()
+            velocity, rate = self.mission.brake_command(t, state, self._lookahead)
         return Command(
             t=t,
             velocity=np.asarray(velocity, dtype=float),

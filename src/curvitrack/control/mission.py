@@ -336,13 +336,18 @@ class LandingMission:
         self._log(t, "failure", f"{source}: {detail}" if detail else source)
         self._enter(Mode.BRAKE, t)
 
-    def brake_command(self) -> tuple[NDArray[np.float64], float]:
-        """Velocity command (3,) [m/s] and heading rate [rad/s] for a tick without an MPC solution.
-
-        Zero horizontal velocity (the inner loop brakes within its constraints) and a climb at
-        ``climb_speed``: what the MRS tracker's velocity reference takes.
+    def brake_command(
+        self, t: float, uav_state: ArrayLike, lookahead: float
+    ) -> tuple[NDArray[np.float64], float]:
+        """Velocity command (3,) [m/s] and heading rate [rad/s] for a tick without an MPC solution:
+        the BRAKE mode's braking line (the one braking rule, :func:`braking_line`) ``lookahead``
+        [s] after ``t`` [s], from the state at which the braking began (``uav_state`` if now).
         """
-        return np.array([0.0, 0.0, self.config.climb_speed]), 0.0
+        if not (math.isfinite(lookahead) and lookahead >= 0.0):
+            raise InputError(f"lookahead must be a finite time >= 0 s, got {lookahead}")
+        state = np.asarray(uav_state, dtype=float)
+        row = self._brake_reference(t, state, np.array([lookahead]))[0]
+        return row[[VX, VY, VZ]], 0.0
 
     # ----------------------------------------------------------------- the tick
     def step(
@@ -616,7 +621,8 @@ class LandingMission:
         return HeightProfile(height, c.follow_height, math.inf, c.climb_speed)
 
     def _track(self, forecast: DeckForecast, state, h, dh) -> NDArray[np.float64]:
-        return track_deck(forecast, float(state[HEADING]), self.config.gear_height, h, dh)
+        """Follow the deck with the gear ``h`` [m] above it, rising at ``dh`` [m/s]."""
+        return track_deck(forecast, float(state[HEADING]), self.config.gear_height + h, dh)
 
     def _search_reference(self, t, state, forecast) -> NDArray[np.float64]:
         """An Archimedean spiral at the search height around the predicted (or last known) deck."""
@@ -643,9 +649,12 @@ class LandingMission:
         ref[:, HEADING] = heading
         return ref
 
-    def _brake_reference(self, t, state) -> NDArray[np.float64]:
+    def _brake_reference(
+        self, t: float, state: NDArray[np.float64], tau: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
         """Brake at the vehicle's horizontal acceleration bound along a straight line and climb
-        to the follow height above the last known deck (:func:`braking_line`)."""
+        to the follow height above the last known deck (:func:`braking_line`), from the state at
+        the braking's start; rows ``tau`` [s] (default: the horizon) after ``t``."""
         c = self.config
         if self._brake_from is None:
             self._brake_from = state.copy()
@@ -653,7 +662,7 @@ class LandingMission:
         deck_z = 0.0 if self._last_deck is None else self._last_deck[2]
         return braking_line(
             self._brake_from,
-            t - self._brake_t0 + self._tau,
+            t - self._brake_t0 + (self._tau if tau is None else tau),
             self.vehicle.max_horizontal_acceleration,
             c.climb_speed,
             deck_z + c.gear_height + c.follow_height,

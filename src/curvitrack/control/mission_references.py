@@ -3,7 +3,8 @@
 - :class:`HeightProfile`: the landing gear's planned height above the deck and how it moves;
   the mission advances it per tick (:meth:`HeightProfile.advance`) and samples it over the MPC
   horizon (:meth:`HeightProfile.sample`);
-- :func:`track_deck`: follow the deck forecast with the gear at a profile's heights;
+- :func:`track_deck`: follow the deck forecast at a height above it (the one forecast ->
+  reference builder: the mission, the benchmarks and users build MPC references with it);
 - :func:`search_spiral`: the Archimedean search spiral;
 - :func:`braking_line`: brake along a straight line at the horizontal acceleration bound and
   climb.
@@ -19,10 +20,11 @@ from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from curvitrack.control.uav_model import N_STATES
 from curvitrack.control.uav_model import UavState as S
+from curvitrack.errors import InputError
 from curvitrack.geometry import unwrap_headings
 
 if TYPE_CHECKING:
@@ -78,22 +80,50 @@ class HeightProfile:
 
 
 def track_deck(
-    forecast: DeckForecast, uav_heading: float, gear_height: float, h: Array, dh: Array
+    forecast: DeckForecast, uav_heading: float, height: ArrayLike, rate: ArrayLike = 0.0
 ) -> Array:
-    """Follow the deck forecast with the gear ``h`` [m] above the deck, rising at ``dh`` [m/s]
-    relative to it; the UAV's origin is ``gear_height`` [m] above its gear. Headings are
-    unwrapped to start within pi of ``uav_heading`` [rad]."""
-    ref = np.zeros((len(forecast), N_STATES))
+    """The MPC's reference rows (N, 12) that follow the deck forecast: the one builder from a
+    deck forecast to an MPC reference (following, landing, climbing back).
+
+    Args:
+        forecast: the deck's predicted motion at the reference times (N samples).
+        uav_heading: the UAV's heading now [rad]; the forecast's headings are unwrapped to start
+            within pi of it, so a turn across +-pi is flown the short way.
+        height: the UAV origin's height above the deck surface [m], scalar or (N,) (the mission:
+            gear height above its gear plus the profile's gear height).
+        rate: its rate relative to the deck [m/s], scalar or (N,).
+
+    Returns:
+        Rows ``[x, vx, ax, y, vy, ay, z, vz, az, heading, rate, acc]`` (:class:`UavState`): the
+        forecast's position and velocity, z + ``height`` and vz + ``rate``; the accelerations
+        (x, y, z, heading) are finite differences of the forecast's velocities and heading rate
+        over its times (the deck's motion; zero for a single sample).
+
+    Raises:
+        InputError: a height or rate that is not finite or does not broadcast to (N,).
+    """
+    n = len(forecast)
+    height, rate = _profile_column("height", height, n), _profile_column("rate", rate, n)
+    ref = np.zeros((n, N_STATES))
     ref[:, S.X], ref[:, S.VX] = forecast.x, forecast.vx
     ref[:, S.Y], ref[:, S.VY] = forecast.y, forecast.vy
-    if len(forecast) > 1:
-        velocity = np.stack((forecast.vx, forecast.vy), axis=1)
-        ref[:, [S.AX, S.AY]] = np.gradient(velocity, forecast.t, axis=0)
-    ref[:, S.Z] = forecast.z + gear_height + h
-    ref[:, S.VZ] = forecast.vz + dh
+    ref[:, S.Z], ref[:, S.VZ] = forecast.z + height, forecast.vz + rate
     ref[:, S.HEADING] = unwrap_headings(uav_heading, forecast.heading)
     ref[:, S.HEADING_RATE] = forecast.heading_rate
+    if n > 1:
+        rates = np.stack((forecast.vx, forecast.vy, forecast.vz, forecast.heading_rate), axis=1)
+        ref[:, [S.AX, S.AY, S.AZ, S.HEADING_ACC]] = np.gradient(rates, forecast.t, axis=0)
     return ref
+
+
+def _profile_column(name: str, value: ArrayLike, n: int) -> Array:
+    try:
+        column = np.broadcast_to(np.asarray(value, dtype=float), (n,))
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number or an array of {n} numbers") from None
+    if not np.isfinite(column).all():
+        raise InputError(f"{name} must be finite")
+    return column
 
 
 def search_spiral(

@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from curvitrack.control.condensed import AxisPrediction, build_axis_prediction
 from curvitrack.control.landing_cost import landing_cost, landing_weight
+from curvitrack.control.mission_references import braking_line
 from curvitrack.control.mpc_config import MPCConfig
 from curvitrack.control.qp_solvers import (
     OPTIMAL,
@@ -45,7 +46,6 @@ from curvitrack.control.qp_solvers import (
     QPProblem,
 )
 from curvitrack.control.uav_model import (
-    ACCELERATION,
     AXES,
     AXIS_ORDER,
     N_AXES,
@@ -100,7 +100,8 @@ class MPCResult:
         heading_rate_command: desired heading rate [rad/s] at the same step.
         status: ``"optimal"``; ``"relaxed"`` (the speed / acceleration bounds cannot all be met
             from this state: the soft QP took the least violation); or ``"fallback: <why>"``
-            (solver failure: braking towards hover).
+            (solver failure: the braking line, states of :func:`~curvitrack.control.
+            mission_references.braking_line` and zero inputs).
         solve_time_s: wall time of the whole ``solve`` call [s].
         qp_time_s: the part of it spent inside the QP solver (data update and solve) [s]; the
             rest is validation, building the QP's vectors and the rollout, the same for every
@@ -146,55 +147,6 @@ def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.f
     return array
 
 
-def reference_from_prediction(
-    positions: ArrayLike,
-    velocities: ArrayLike,
-    headings: ArrayLike,
-    follow_height: float,
-    dt: float,
-    heading_rates: ArrayLike | None = None,
-) -> NDArray[np.float64]:
-    """The 12-column MPC reference from a predicted USV trajectory sampled every ``dt`` [s].
-
-    Args:
-        positions: (N, 3) predicted deck positions [m], world ENU, at t_0 + dt .. t_0 + N dt.
-        velocities: (N, 3) predicted deck velocities [m/s].
-        headings: (N,) predicted USV headings [rad] (any wrapping).
-        follow_height: height above the deck to hold [m] (0 lands on it; use J2 for the descent).
-        dt: sample step [s], normally ``MPCConfig.dt_p``.
-        heading_rates: (N,) [rad/s]; None differentiates the (unwrapped) headings.
-
-    Returns:
-        (N, 12) rows ``[x, vx, ax, y, vy, ay, z + follow_height, vz, az, heading, rate, acc]``; the
-        accelerations are finite differences of the velocities.
-    """
-    positions = np.asarray(positions, dtype=float)
-    n = positions.shape[0] if positions.ndim == 2 else -1
-    if n < 2:
-        raise InputError(f"positions must have shape (N, 3) with N >= 2, got {positions.shape}")
-    positions = _finite("positions", positions, (n, 3))
-    velocities = _finite("velocities", velocities, (n, 3))
-    headings = _finite("headings", headings, (n,))
-    if not np.isfinite(follow_height):
-        raise InputError(f"follow_height must be finite, got {follow_height}")
-    if not np.isfinite(dt) or dt <= 0.0:
-        raise InputError(f"dt must be a finite positive step [s], got {dt}")
-    continuous = unwrap_headings(float(headings[0]), headings)
-    rates = (
-        np.gradient(continuous, dt)
-        if heading_rates is None
-        else _finite("heading_rates", heading_rates, (n,))
-    )
-    reference = np.empty((n, N_STATES))
-    reference[:, POSITION[:3]] = positions + np.array([0.0, 0.0, follow_height])
-    reference[:, VELOCITY[:3]] = velocities
-    reference[:, ACCELERATION[:3]] = np.gradient(velocities, dt, axis=0)
-    reference[:, _HEADING] = headings
-    reference[:, VELOCITY[3]] = rates
-    reference[:, ACCELERATION[3]] = np.gradient(rates, dt)
-    return reference
-
-
 class LandingMPC:
     """Follow-and-land MPC (paper section "UAV Prediction and Control Model").
 
@@ -219,6 +171,7 @@ class LandingMPC:
         self._frees = np.empty((N_AXES, mp * AXIS_ORDER))  # per-solve buffers, per-axis layout
         self._residual = np.empty((N_AXES, mp * AXIS_ORDER))
         self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
+        self._tau = cfg.dt_p * np.arange(1, mp + 1)  # the reference rows' times ahead [s]
         # |x_m| and |u_k| bounds of every predicted state (Mp, 12) and input (Mc, 4), for
         # _violation (full arrays: cheaper than broadcasting rows).
         state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1).ravel()
@@ -384,19 +337,6 @@ class LandingMPC:
         a fallback); :meth:`set_previous_solution` of another instance poses the same problem."""
         return self._previous_inputs.copy()
 
-    def reference_from_prediction(
-        self,
-        positions: ArrayLike,
-        velocities: ArrayLike,
-        headings: ArrayLike,
-        follow_height: float,
-        heading_rates: ArrayLike | None = None,
-    ) -> NDArray[np.float64]:
-        """:func:`reference_from_prediction` with this MPC's step dt_p."""
-        return reference_from_prediction(
-            positions, velocities, headings, follow_height, self.config.dt_p, heading_rates
-        )
-
     # ----------------------------------------------------------------------------------------
     def solve(
         self,
@@ -415,7 +355,7 @@ class LandingMPC:
 
         Raises:
             ValueError (InputError) for wrong shapes or non-finite values, naming the argument and
-            index. Solver failures never raise: they return a braking fallback command.
+            index. Solver failures never raise: they return the braking line's command.
         """
         start = time.perf_counter()
         state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
@@ -428,13 +368,13 @@ class LandingMPC:
         except Exception as error:
             inputs, status = None, f"{type(error).__name__}: {error}"
         if inputs is None:
-            inputs = self._braking_inputs(state)
             status = f"fallback: {status}"
             self.reset()
-        states = self._predict(frees, inputs)
-        violation = self._violation(states, inputs)
-        if not status.startswith("fallback"):
+            inputs, states = np.zeros((self._mc, N_INPUTS)), self._braking_states(state)
+        else:
+            states = self._predict(frees, inputs)
             self._previous_inputs = inputs.copy()
+        violation = self._violation(states, inputs)
         look = states[self.config.command_lookahead_steps - 1]
         return MPCResult(
             inputs=inputs,
@@ -640,19 +580,12 @@ class LandingMPC:
             0.0,
         )
 
-    def _braking_inputs(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Fallback jerks: drive every axis' acceleration towards ``-v / brake_time`` (clipped to
-        the acceleration bound) as fast as the jerk bound allows; the held last input is zero."""
-        tau, dt = self.config.fallback_brake_time_s, self.config.dt_p
-        velocity, acceleration = state[VELOCITY].copy(), state[ACCELERATION].copy()
-        inputs = np.zeros((self._mc, N_INPUTS))
-        for k in range(self._mc - 1):
-            target = np.clip(-velocity / tau, -self._acc, self._acc)
-            jerk = np.clip((target - acceleration) / dt, -self._jerk, self._jerk)
-            velocity += acceleration * dt + jerk * dt**2 / 2.0
-            acceleration += jerk * dt
-            inputs[k] = jerk
-        return inputs
+    def _braking_states(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The fallback: the braking line (:func:`~curvitrack.control.mission_references.
+        braking_line`, the project's one braking rule) from ``state`` at the horizontal
+        acceleration bound, height and heading held."""
+        deceleration = float(self._acc[AXES.index("x")])
+        return braking_line(state, self._tau, deceleration, 0.0, float(state[POSITION[_Z_AXIS]]))
 
     def _validate(
         self,

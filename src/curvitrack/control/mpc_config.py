@@ -116,9 +116,6 @@ class MPCConfig(Config):
     osqp_eps: float | None = Field(
         None, gt=0.0, description="OSQP eps_abs = eps_rel; None: OSQP defaults"
     )
-    fallback_brake_time_s: float = Field(
-        0.5, gt=0.0, description="fallback: time constant [s] of the braking towards hover"
-    )
 
     @field_validator("constraints", mode="before")
     @classmethod
