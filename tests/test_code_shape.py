@@ -7,6 +7,7 @@ from __future__ import annotations
 import ast
 
 import pytest
+
 from conftest import REPO_ROOT
 
 PACKAGE = REPO_ROOT / "src" / "curvitrack"

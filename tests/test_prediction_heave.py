@@ -67,3 +67,45 @@ def test_modes_are_identified_from_a_camera_clock_whose_window_never_spans_exact
     np.testing.assert_allclose(
         np.sort(predictor.frequencies) / (2 * np.pi), [0.20, 0.33], atol=0.02
     )
+
+
+def two_sine_logs(duration=60.0, rate=30.0, noise=0.005, seed=5):
+    """A truth log (with vz) and a noisy pose log of a deck on a straight line, heaving."""
+    from curvitrack.io.poselog import PoseLog
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration, 1.0 / rate)
+    z, vz = deck(t)
+    x = 3.0 * t
+    truth = PoseLog(t, x, np.zeros_like(t), z, np.zeros_like(t), extras={"vz": vz})
+    poses = PoseLog(t, x, np.zeros_like(t), z + rng.normal(0, noise, len(t)), np.zeros_like(t))
+    return truth, poses
+
+
+def test_heave_forecasts_are_scored_against_the_truth():
+    from curvitrack.prediction.config import HeaveConfig
+    from curvitrack.studies.heave_forecast import CURVITRACK_Z, score_heave_forecasts
+
+    truth, poses = two_sine_logs()
+    horizons = np.array([0.05, 1.0])
+    scores = score_heave_forecasts(truth, poses, {"heave": HeaveConfig()}, horizons)
+    heave, own = scores["heave"], scores[CURVITRACK_Z]
+    assert heave.count == own.count > 500  # a tick every 0.05 s after the 25 s warm-up
+    # on a deck of two sines the mode model wins at 1 s, where constant vertical velocity drifts
+    assert heave.z[1] < 0.05 < own.z[1]
+    assert heave.vz[1] < 0.1 < own.vz[1]
+    assert np.all(np.isfinite([*heave.z, *heave.vz, *own.z, *own.vz]))
+
+
+def test_heave_scoring_needs_a_truth_with_vz_and_something_to_score():
+    from curvitrack.io.poselog import PoseLog
+    from curvitrack.prediction.config import HeaveConfig
+    from curvitrack.studies.heave_forecast import score_heave_forecasts
+
+    truth, poses = two_sine_logs(duration=20.0)
+    bare = PoseLog(truth.t, truth.x, truth.y, truth.z, truth.heading)
+    configs, horizons = {"heave": HeaveConfig()}, np.array([1.0])
+    with pytest.raises(InputError, match="no vz column"):
+        score_heave_forecasts(bare, poses, configs, horizons)
+    with pytest.raises(InputError, match="warm-up"):
+        score_heave_forecasts(truth, poses, configs, horizons, warmup=25.0)

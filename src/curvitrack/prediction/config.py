@@ -435,9 +435,13 @@ class HeaveConfig(Config):
     min_frequency_hz: float = Field(0.05, gt=0, description="lowest wave mode considered [Hz]")
     max_frequency_hz: float = Field(2.0, gt=0, description="highest wave mode considered [Hz]")
     refit_interval_s: float = Field(2.0, gt=0, description="modes re-identified this often [s]")
-    measurement_std: float = Field(0.03, gt=0, description="deck z noise [m]")
+    measurement_std: float = Field(
+        0.01, gt=0, description="deck z noise [m] (simulated AprilTag z: 5 mm, docs/prediction.md)"
+    )
     amplitude_noise: float = Field(
-        0.01, gt=0, description="random walk of mode amplitudes [m/sqrt(s)]"
+        0.1,
+        gt=0,
+        description="random walk of mode amplitudes [m/sqrt(s)] (tuned, docs/prediction.md)",
     )
     reinit_gap_s: float = Field(2.0, gt=0, description="a longer gap empties the window [s]")
 
