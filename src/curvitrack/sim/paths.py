@@ -66,8 +66,8 @@ class ScenarioGeometry(Config):
         default=25.0,
         gt=0,
         lt=90,
-        description="zigzag leg heading off the base course [deg] (our choice, in the 20-30 deg "
-        "of the issue: each corner turns 2 x 25 = 50 deg)",
+        description="zigzag leg heading off the base course [deg] (our choice within "
+        "20-30 deg: each corner turns 2 x 25 = 50 deg)",
     )
     zigzag_radius: float = Field(default=10.0, gt=0, description="zigzag fillet radius [m]")
     spiral_start_radius: float = Field(

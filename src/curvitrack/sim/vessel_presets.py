@@ -191,7 +191,7 @@ _DINGHY_THRUST = 30.0 * 4.448
 # 2.2 m/s for 3.1 m, so Xu = 2 F / Umax as Fossen sets the Otter's surge damping.
 _DINGHY_UMAX = 1.34 * math.sqrt(_DINGHY_LENGTH / 0.3048) * 0.5144
 # Sway time constant 0.5 s (our choice: half the Otter's 1 s of Fossen's otter.py, for the
-# high-drag towed-dinghy class the issue asks for); yaw time constant 1 s as the Otter's.
+# high-drag towed dinghy of the paper's real-world tests); yaw time constant 1 s as the Otter's.
 _DINGHY_SWAY_TIME = 0.5
 _DINGHY_YAW_TIME = 1.0
 
