@@ -24,7 +24,7 @@ import math
 from abc import ABC, abstractmethod
 from collections import Counter, deque
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Generic, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,6 +41,8 @@ from curvitrack.prediction.measurements import (
 )
 
 Array = NDArray[np.float64]
+#: the predictor's config type (a FilterConfig subclass): ``predictor.config`` has its fields
+ConfigT = TypeVar("ConfigT", bound=FilterConfig)
 
 #: Measurement class each sensor must deliver.
 SENSOR_TYPES: dict[str, type] = {
@@ -91,14 +93,14 @@ class PosePrediction:
         return np.sqrt(np.maximum(self.covariance[:, [0, 1], [0, 1]], 0.0))
 
 
-class Predictor(ABC):
+class Predictor(ABC, Generic[ConfigT]):
     """Base of the USV predictors; see the module docstring for the shared behaviour."""
 
     #: Name used on the command line and in tables.
     method: ClassVar[str]
 
-    def __init__(self, config: FilterConfig) -> None:
-        self.config = config
+    def __init__(self, config: ConfigT) -> None:
+        self.config: ConfigT = config
         self._thresholds = {d: gate_threshold(config.gate_probability, d) for d in range(1, 7)}
         # The config is frozen: what every update reads from it is looked up once here.
         self._sensor_types = {name: SENSOR_TYPES[name] for name in config.sensors}

@@ -81,7 +81,7 @@ class Calibration:
     regression_per_s: float
 
 
-class CurviTrack(LinearPredictor):
+class CurviTrack(LinearPredictor[CurviTrackConfig]):
     """The CurviTrack drag-aware LKF; pose measurements only (AprilTag, or UVDAR).
 
     With ``config.adaptive`` (the default) Ky/m is learnt online from the accepted poses

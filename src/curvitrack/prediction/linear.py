@@ -15,8 +15,7 @@ from typing import ClassVar
 import numpy as np
 
 from curvitrack.geometry import wrap_to_pi
-from curvitrack.prediction.base import SENSOR_TYPES, Array, Predictor
-from curvitrack.prediction.config import FilterConfig
+from curvitrack.prediction.base import SENSOR_TYPES, Array, ConfigT, Predictor
 from curvitrack.prediction.kalman import (
     constant_velocity_pose_covariance,
     covariance_time_update,
@@ -30,7 +29,7 @@ from curvitrack.prediction.measurements import (
 )
 
 
-class LinearPredictor(Predictor):
+class LinearPredictor(Predictor[ConfigT]):
     """Shared time and measurement updates of the linear filters (see module docstring)."""
 
     #: number of positional components n (state dimension 2 n).
@@ -40,7 +39,7 @@ class LinearPredictor(Predictor):
     #: state indices of the IMU's roll, pitch, heading and their rates (None: no IMU).
     imu_rows: ClassVar[tuple[int, ...] | None] = None
 
-    def __init__(self, config: FilterConfig) -> None:
+    def __init__(self, config: ConfigT) -> None:
         super().__init__(config)
         n = self.positional
         self._shift = np.zeros((2 * n, 2 * n))

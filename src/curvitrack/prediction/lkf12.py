@@ -18,7 +18,7 @@ from curvitrack.prediction.config import Lkf12Config
 from curvitrack.prediction.linear import LinearPredictor
 
 
-class Lkf12(LinearPredictor):
+class Lkf12(LinearPredictor[Lkf12Config]):
     """The 12-state constant-velocity LKF baseline."""
 
     method = "lkf12"

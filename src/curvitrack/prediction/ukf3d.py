@@ -52,7 +52,7 @@ POSE_BLOCK = np.ix_(POSE_ROWS, POSE_ROWS)
 CORIOLIS_LEFT, CORIOLIS_RIGHT = np.array([1, 0, 0]), np.array([2, 2, 1])
 
 
-class Ukf3d(Predictor):
+class Ukf3d(Predictor[Ukf3dConfig]):
     """The 3D UKF baseline on a Fossen 3-DOF vessel model plus heave / roll / pitch."""
 
     method = "ukf3d"
