@@ -62,7 +62,7 @@ class ChaseWorld:
         self.waves = WaveField(sea_state_config(config.sea_state), int(seed))
         self.vessel = VesselSimulator(
             vessel_preset(config.vessel), chase_path(config), config.speed, self.waves,
-            config.vessel_sim,
+            config.vessel_sim, seed=int(seed),
         )  # fmt: skip
         self.t = 0.0
         self.deck = self.previous_deck = self.vessel.deck()

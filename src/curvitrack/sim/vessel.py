@@ -23,6 +23,12 @@ world frame (ENU, heading CCW from east)::
 
     x_dot = u cos(psi) - v sin(psi),  y_dot = u sin(psi) + v cos(psi),  psi_dot = r
 
+Disturbances (:mod:`curvitrack.sim.disturbances`, all zero by default): a body-frame force and
+moment (X_d, Y_d, N_d) of wind and waves is added to the three equations, and with a world-frame
+current (cx, cy) the damping acts on the velocity relative to the water, u_r = u - u_c and
+v_r = v - v_c (the current in body axes); the kinematics keep the velocity over ground. Both are
+held over one step. With everything zero the arithmetic is that of the undisturbed model.
+
 Integration: classic RK4 on plain Python floats (no numpy in the step: one 600 s run is tens of
 thousands of steps). The fastest eigenvalue of the presets is below 15 1/s, far inside RK4's
 stability limit 2.8 / dt for dt <= 0.05 s.
@@ -36,6 +42,9 @@ from typing import NamedTuple
 
 from curvitrack.errors import InputError
 from curvitrack.sim.vessel_presets import VesselParams, steady_speed
+
+#: no disturbance: body-frame force X, Y [N], moment N [N m], world-frame current cx, cy [m/s]
+CALM: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 class VesselState(NamedTuple):
@@ -100,27 +109,42 @@ class VesselModel:
         steering = self.clip_steering(command[2]) if len(command) > 2 else 0.0
         return left, right, steering
 
-    def derivative(self, state: VesselState, command: Sequence[float]) -> VesselState:
+    def derivative(
+        self,
+        state: VesselState,
+        command: Sequence[float],
+        disturbance: Sequence[float] = CALM,
+    ) -> VesselState:
         """Time derivative of ``state`` under the (unsaturated) command: thrusts (Fl, Fr) [N],
-        optionally followed by the steering moment [N m]."""
-        return VesselState(*self._rates(*state, *self._clip_command(command)))
+        optionally followed by the steering moment [N m]; ``disturbance`` as for :meth:`step`."""
+        return VesselState(*self._rates(*state, *self._clip_command(command), *disturbance))
 
-    def step(self, state: VesselState, command: Sequence[float], dt: float) -> VesselState:
+    def step(
+        self,
+        state: VesselState,
+        command: Sequence[float],
+        dt: float,
+        disturbance: Sequence[float] = CALM,
+    ) -> VesselState:
         """Advance ``state`` by ``dt`` [s] with RK4, the command held over the step.
 
         ``command`` is (Fl, Fr) [N] or (Fl, Fr, steering moment [N m]). Without a thruster lag
         the applied thrust equals the saturated command at the end of the step; with a lag it
-        follows the command with the configured time constant.
+        follows the command with the configured time constant. ``disturbance`` is (X, Y [N],
+        N [N m] in the body frame, current cx, cy [m/s] in the world frame), held over the step.
         """
         if not dt > 0.0:
             raise InputError(f"dt must be > 0, got {dt}")
         cl, cr, steer = self._clip_command(command)
+        dx_, dy_, dn_, cx_, cy_ = disturbance
         x, y, psi, u, v, r, fl, fr = state
         if self._lag <= 0.0:
             fl, fr = cl, cr
         f = self._rates
         h = 0.5 * dt
-        a1, b1, c1, d1, e1, g1, p1, q1 = f(x, y, psi, u, v, r, fl, fr, cl, cr, steer)
+        a1, b1, c1, d1, e1, g1, p1, q1 = f(
+            x, y, psi, u, v, r, fl, fr, cl, cr, steer, dx_, dy_, dn_, cx_, cy_
+        )
         a2, b2, c2, d2, e2, g2, p2, q2 = f(
             x + h * a1,
             y + h * b1,
@@ -133,6 +157,11 @@ class VesselModel:
             cl,
             cr,
             steer,
+            dx_,
+            dy_,
+            dn_,
+            cx_,
+            cy_,
         )
         a3, b3, c3, d3, e3, g3, p3, q3 = f(
             x + h * a2,
@@ -146,6 +175,11 @@ class VesselModel:
             cl,
             cr,
             steer,
+            dx_,
+            dy_,
+            dn_,
+            cx_,
+            cy_,
         )
         a4, b4, c4, d4, e4, g4, p4, q4 = f(
             x + dt * a3,
@@ -159,6 +193,11 @@ class VesselModel:
             cl,
             cr,
             steer,
+            dx_,
+            dy_,
+            dn_,
+            cx_,
+            cy_,
         )
         w = dt / 6.0
         return VesselState(
@@ -230,8 +269,9 @@ class VesselModel:
 def _rate_function(model: VesselModel):
     """The right-hand side as a closure over plain floats (fast locals, no attribute lookups).
 
-    Arguments: the 8 state values, the two saturated thrust commands and the saturated steering
-    moment; returns the 8 derivatives.
+    Arguments: the 8 state values, the two saturated thrust commands, the saturated steering
+    moment and the disturbance (X, Y, N body frame, current cx, cy world frame); returns the 8
+    derivatives.
     """
     p = model.params
     m11, m22, m66 = model._m11, model._m22, model._m66
@@ -240,16 +280,20 @@ def _rate_function(model: VesselModel):
     nr, nrr, arm, lag = p.yaw_linear, p.yaw_quadratic, model._arm, model._lag
     cos, sin = math.cos, math.sin
 
-    def rates(x, y, psi, u, v, r, fl, fr, cmd_l, cmd_r, steer):
+    def rates(x, y, psi, u, v, r, fl, fr, cmd_l, cmd_r, steer, fx, fy, fn, cx, cy):
         if lag > 0.0:
             dfl = (cmd_l - fl) / lag
             dfr = (cmd_r - fr) / lag
         else:
             fl, fr, dfl, dfr = cmd_l, cmd_r, 0.0, 0.0
         c, s = cos(psi), sin(psi)
-        u_dot = (fl + fr + c_surge * v * r - (xu + xuu * abs(u)) * u) / m11
-        v_dot = (-c_sway * u * r - (yv + yvv * abs(v)) * v) / m22
-        r_dot = ((fr - fl) * arm + steer + c_munk * u * v - (nr + nrr * abs(r)) * r) / m66
+        if cx or cy:  # damping on the velocity relative to the water
+            ur, vr = u - (cx * c + cy * s), v - (cy * c - cx * s)
+        else:
+            ur, vr = u, v
+        u_dot = (fl + fr + fx + c_surge * v * r - (xu + xuu * abs(ur)) * ur) / m11
+        v_dot = (fy - c_sway * u * r - (yv + yvv * abs(vr)) * vr) / m22
+        r_dot = ((fr - fl) * arm + steer + fn + c_munk * u * v - (nr + nrr * abs(r)) * r) / m66
         return (u * c - v * s, u * s + v * c, r, u_dot, v_dot, r_dot, dfl, dfr)
 
     return rates

@@ -95,6 +95,12 @@ class VesselParams(Config):
         "thrusters' differential (the autopilot gives it the yaw moment first, the thrusters the "
         "rest); 0 = none, the thruster pair steers alone",
     )
+    hull_length: float | None = Field(
+        default=None,
+        gt=0,
+        description="waterline length L [m]; only the planar wave forces read it (strip "
+        "integration along the hull, curvitrack.sim.disturbances); None: no wave forces",
+    )
     deck_length: float = Field(
         default=2.0, gt=0, description="landing deck length along body x [m] (paper: 2 m x 2 m)"
     )
@@ -137,6 +143,7 @@ _VRX_WAMV_HULL = dict(
     added_mass_sway=0.0,
     added_mass_yaw=0.0,
     thruster_lateral_offset=1.027,  # VRX wamv thrusters at y = +-1.027 m
+    hull_length=4.88,  # WAM-V 16: 16 ft pontoons (Marine Advanced Research, VRX's hull)
     max_forward_thrust=250.0,  # VRX wamv_gazebo_thruster_config: maxForceFwd
     max_reverse_thrust=100.0,  # VRX: maxForceRev
     thruster_time_constant=0.0,  # VRX thrust plugin applies the command without lag
@@ -249,6 +256,7 @@ VESSEL_PRESETS: dict[str, VesselParams] = {
     ),
     "otter": VesselParams(
         name="otter",
+        hull_length=2.0,  # Fossen otter.py: L = 2.0 m
         mass=_OTTER_MASS,
         izz=_OTTER_IZZ,
         added_mass_surge=0.1 * _OTTER_HULL_MASS,  # Xudot = -0.1 m (Fossen)
@@ -279,6 +287,7 @@ VESSEL_PRESETS: dict[str, VesselParams] = {
     ),
     "dinghy": VesselParams(
         name="dinghy",
+        hull_length=_DINGHY_LENGTH,
         mass=_DINGHY_MASS,
         izz=_DINGHY_IZZ,
         added_mass_surge=soding_surge_added_mass(_DINGHY_MASS / RHO_SEA, _DINGHY_LENGTH),
@@ -298,6 +307,7 @@ VESSEL_PRESETS: dict[str, VesselParams] = {
     ),
     "usv-5m": VesselParams(
         name="usv-5m",
+        hull_length=_USV5.length,
         mass=_USV5_MASS,
         izz=_USV5_MASS * (0.25 * _USV5.length) ** 2,  # yaw gyration 0.25 L (Fossen, small craft)
         added_mass_surge=soding_surge_added_mass(_USV5.volume, _USV5.length),
@@ -317,6 +327,7 @@ VESSEL_PRESETS: dict[str, VesselParams] = {
     ),
     "tanker": VesselParams(
         name="tanker",
+        hull_length=_TANKER.length,
         mass=_TANKER.mass(),
         izz=_TANKER.izz(),
         added_mass_surge=_TANKER_A11,

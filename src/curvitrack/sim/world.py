@@ -3,8 +3,9 @@
 :class:`VesselSimulator` advances one vessel by one step at a time (for a closed loop that runs
 the vessel at its own rate); :func:`simulate_vessel` runs a named scenario to a
 :class:`~curvitrack.sim.trajectory.VesselTrajectory`. The horizontal motion comes from the
-3-DOF model (:mod:`curvitrack.sim.vessel`); the waves add only the deck's vertical motion
-(:mod:`curvitrack.sim.waves`, no wave forces in the plane). The run starts on the path's first
+3-DOF model (:mod:`curvitrack.sim.vessel`); the waves move the deck (:mod:`curvitrack.sim.waves`)
+and, when switched on, wind, current and planar wave forces push the hull
+(:mod:`curvitrack.sim.disturbances`, all off by default). The run starts on the path's first
 point, heading along the path, at the commanded speed (surge = speed, sway = yaw rate = 0,
 thrusters at the straight-line balance), so no acceleration transient pollutes the trajectory.
 """
@@ -21,6 +22,7 @@ from tqdm import tqdm
 from curvitrack.configbase import Config, require_finite
 from curvitrack.errors import InputError
 from curvitrack.geometry import body_to_world_xy, wrap_to_pi
+from curvitrack.sim.disturbances import DisturbanceConfig, Disturbances
 from curvitrack.sim.guidance import GuidanceConfig, LosGuidance, SpeedSchedule
 from curvitrack.sim.paths import Path, ScenarioGeometry, scenario_path
 from curvitrack.sim.trajectory import VesselTrajectory
@@ -55,6 +57,10 @@ class VesselSimConfig(Config):
     guidance: GuidanceConfig = Field(default_factory=GuidanceConfig, description="autopilot gains")
     geometry: ScenarioGeometry = Field(
         default_factory=ScenarioGeometry, description="scenario path sizes"
+    )
+    disturbances: DisturbanceConfig = Field(
+        default_factory=DisturbanceConfig,
+        description="wind, current and planar wave forces on the hull (all off by default)",
     )
 
 
@@ -93,8 +99,9 @@ class VesselSimulator:
         speed: commanded speed over ground [m/s], or a
             :class:`~curvitrack.sim.guidance.SpeedSchedule` along the path (checked against what
             the vessel can hold; the run starts at the schedule's speed at arc length 0).
-        waves: the seeded wave field (``None``: flat water). The waves are the only random part.
-        config: step sizes and gains.
+        waves: the seeded wave field (``None``: flat water).
+        config: step sizes, gains and the disturbances.
+        seed: seed of the disturbances' random directions and gusts (the waves carry their own).
     """
 
     def __init__(
@@ -104,6 +111,7 @@ class VesselSimulator:
         speed: float | SpeedSchedule,
         waves: WaveField | None = None,
         config: VesselSimConfig | None = None,
+        seed: int = 0,
     ) -> None:
         self.config = config or VesselSimConfig()
         self.vessel = vessel
@@ -124,6 +132,11 @@ class VesselSimulator:
         self._command = (half, half, 0.0)
         self._since_control = self.config.control_period  # the first step updates the autopilot
         self._first_update = True
+        disturbances = self.config.disturbances
+        #: the run's disturbances (None: none acts, the undisturbed code runs)
+        self.disturbances = (
+            Disturbances(disturbances, vessel, waves, seed) if disturbances.active else None
+        )
 
     def step(self, dt: float | None = None) -> VesselState:
         """Advance by ``dt`` [s] (default: the config's dt) and return the new state.
@@ -139,7 +152,14 @@ class VesselSimulator:
             self._command = self.guidance.command(self.state, elapsed)
             self._since_control = 0.0
             self._first_update = False
-        self.state = self.model.step(self.state, self._command, dt)
+        if self.disturbances is None:
+            self.state = self.model.step(self.state, self._command, dt)
+        else:
+            s = self.state
+            c, sn = math.cos(s.heading), math.sin(s.heading)
+            vx, vy = s.surge * c - s.sway * sn, s.surge * sn + s.sway * c
+            push = self.disturbances.sample(self.t, dt, s.x, s.y, s.heading, vx, vy)
+            self.state = self.model.step(s, self._command, dt, push)
         self._since_control += dt
         self.t += dt
         return self.state
@@ -237,7 +257,8 @@ def simulate_on_path(
     duration = require_finite("duration", duration, positive=True)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise InputError(f"seed must be an integer, got {seed!r}")
-    sim = VesselSimulator(vessel, path, speed, WaveField(waves_config, int(seed)), config)
+    waves = WaveField(waves_config, int(seed))
+    sim = VesselSimulator(vessel, path, speed, waves, config, seed=int(seed))
     steps = round(duration / config.dt)
     if steps < 1:
         raise InputError(f"duration ({duration} s) must be at least one step (dt = {config.dt} s)")
