@@ -18,6 +18,7 @@ from curvitrack.control.autopilot_config import AutopilotConfig, AutopilotSettin
 from curvitrack.control.mission_config import VehicleLimits, check_feasible
 from curvitrack.control.mpc_config import MPCConfig
 from curvitrack.errors import InputError
+from curvitrack.sim.localisation import LocalisationErrorConfig
 from curvitrack.sim.paths import SCENARIOS, Path, scenario_path, waypoints_path
 from curvitrack.sim.quadrotor_config import RangefinderConfig, UAVSimConfig
 from curvitrack.sim.sensor_config import AprilTagConfig, GnssConfig, ImuConfig, UvdarConfig
@@ -40,6 +41,11 @@ class ChaseConfig(AutopilotSettings):
     vessel: str = Field("fast", description="vessel preset (curvitrack.sim.vessel_presets)")
     speed: float = Field(3.0, gt=0.0, description="vessel speed over ground [m/s]")
     sea_state: str = Field("vrx-task", description="wave setting (curvitrack.sim.waves.SEA_STATES)")
+    localisation: LocalisationErrorConfig = Field(
+        default_factory=LocalisationErrorConfig,
+        description="the UAV state estimate's error: the mission and MPC act on the estimate, the "
+        "camera's marker poses are put into the world frame through it (off by default)",
+    )
     duration: float = Field(60.0, gt=0.0, description="simulated time [s]; a contact ends earlier")
     control_rate: float = Field(
         20.0,

@@ -23,6 +23,7 @@ from curvitrack.errors import InputError
 from curvitrack.geometry import rotation_zyx, world_to_body_xy
 from curvitrack.sim.camera import CameraPose
 from curvitrack.sim.chase_config import ChaseConfig, chase_path
+from curvitrack.sim.localisation import LocalisationError
 from curvitrack.sim.quadrotor import QuadrotorState
 from curvitrack.sim.sensors import DeckState
 from curvitrack.sim.uav_simulator import UAVSimulator
@@ -74,6 +75,12 @@ class ChaseWorld:
         self.deck_size = (params.deck_length, params.deck_width)
         #: the highest possible wave crest [m]: the sum of the wave amplitudes
         self._max_elevation = float(np.sum(np.abs(self.waves.amplitude)))
+        #: the UAV state estimate's error (None: the estimate is the truth)
+        self.localisation = (
+            LocalisationError(config.localisation, int(seed))
+            if config.localisation.active
+            else None
+        )
 
     def _uav_start(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """Start position [m] and velocity [m/s] of the UAV (``ChaseConfig.uav_start``)."""
@@ -128,6 +135,12 @@ class ChaseWorld:
         vs, deck = self.vessel.state, self.deck
         return (vs.x, vs.y, deck.z), rotation_zyx(deck.roll, deck.pitch, vs.heading)
 
+    def estimated_uav_state(self) -> NDArray[np.float64]:
+        """The UAV's own (12,) MPC-layout state estimate: the truth seen through
+        :attr:`localisation` (the truth itself when there is no error)."""
+        state = self.uav.mpc_state()
+        return state if self.localisation is None else self.localisation.estimated_state(state)
+
     # ----------------------------------------------------------------- stepping
     def command(self, t: float, velocity: ArrayLike, heading_rate: float) -> None:
         """The autopilot's command at ``t`` [s]: world velocity [m/s], heading rate [rad/s]."""
@@ -144,6 +157,8 @@ class ChaseWorld:
             self.previous_deck = self.deck
             self.vessel.step(dt)
             self.deck = self.vessel.deck()
+            if self.localisation is not None:
+                self.localisation.advance(dt)
         self.uav.advance(t)
         self.t = t
         return self.contact()

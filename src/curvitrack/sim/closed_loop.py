@@ -6,7 +6,8 @@ One run (:func:`run_chase`) steps a common clock at the vessel's integration ste
 - the sensors (:class:`~curvitrack.sim.sensor_suite.SensorSuite`) sample the world's truth at
   their rates and deliver what has arrived after their latencies;
 - at ``control_rate`` (20-50 Hz) the autopilot (:class:`~curvitrack.control.autopilot.Autopilot`:
-  USV predictor, heave predictor, mission, MPC) takes the UAV's state and the measurements
+  USV predictor, heave predictor, mission, MPC) takes the UAV's state estimate (the truth, or
+  the truth seen through ``ChaseConfig.localisation``) and the measurements
   delivered since its last tick and commands a velocity and heading rate to the UAV's inner loop;
   the landing is requested at ``landing_time``; a :class:`~curvitrack.sim.chase_log.ChaseLog`
   records the tick;
@@ -54,7 +55,7 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
                 landing_requested = world.t >= config.landing_time
                 if landing_requested:
                     autopilot.request_landing()
-            command = autopilot.tick(world.t, world.uav.mpc_state(), pending)
+            command = autopilot.tick(world.t, world.estimated_uav_state(), pending)
             pending = []
             world.command(world.t, command.velocity, command.heading_rate)
             log.record(world, command)

@@ -5,7 +5,8 @@ k / rate, :class:`Schedule`):
 
 - the AprilTag camera (30 Hz) from the UAV's actual camera pose (its position and attitude, the
   camera looking down the body -z axis): the deck is seen only inside the field of view and range,
-  noise grows with the distance, the deck's heave is in its pose;
+  noise grows with the distance, the deck's heave is in its pose; with
+  ``ChaseConfig.localisation`` on, the world-frame pose is seen through the UAV's state estimate;
 - optionally UVDAR (pose, from the same camera pose), the vessel's GNSS and IMU (communicated);
 - the downward rangefinder, read at the control rate: the landing gear's height above the
   surface below.
@@ -18,6 +19,7 @@ time); :meth:`SensorSuite.poll` returns those that have arrived by the clock tim
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
 
@@ -98,6 +100,8 @@ class SensorSuite:
             self.frames += 1
             quad = world.uav_state
             pose = self.apriltag.measure(t, world.deck_truth(), world.camera_pose(quad))
+            if pose is not None and world.localisation is not None:
+                pose = _through_estimate(pose, world, quad)
             if pose is not None:
                 self.detections += 1
                 self._send(pose)
@@ -124,7 +128,10 @@ class SensorSuite:
         """The baselines' extra sensors: UVDAR pose (from the UAV's camera), the vessel's GNSS
         position and IMU attitude and rates (communicated, with latency)."""
         if name == "uvdar":
-            return self.uvdar.measure(world.t, world.deck_truth(), world.camera_pose(quad))
+            pose = self.uvdar.measure(world.t, world.deck_truth(), world.camera_pose(quad))
+            if pose is not None and world.localisation is not None:
+                pose = _through_estimate(pose, world, quad)
+            return pose
         sensor = self.gnss if name == "gnss" else self.imu
         return sensor.measure(world.t, world.deck_truth())
 
@@ -146,3 +153,13 @@ class SensorSuite:
         mount_z = float(rotation[2] @ self.rangefinder.config.mount_offset)
         gear = self.config.mission.gear_height
         return max(0.0, reading.range * float(rotation[2, 2]) + mount_z - gear)
+
+
+def _through_estimate(pose: PoseMeasurement, world: ChaseWorld, quad: QuadrotorState):
+    """A camera's marker pose as the UAV puts it into the world frame with its state estimate
+    (:meth:`~curvitrack.sim.localisation.LocalisationError.seen`)."""
+    position, heading = world.localisation.seen(
+        (pose.x, pose.y, pose.z), pose.heading, quad.position
+    )
+    x, y, z = position.tolist()
+    return dataclasses.replace(pose, x=x, y=y, z=z, heading=heading)

@@ -40,6 +40,7 @@ from curvitrack.io.poselog import PoseLog
 from curvitrack.io.sensor_logs import SENSOR_COLUMNS, SensorLog
 from curvitrack.prediction.measurements import ImuMeasurement, PoseMeasurement, PositionMeasurement
 from curvitrack.sim.camera import CameraPose, FollowerCamera, PinholeCamera
+from curvitrack.sim.localisation import LocalisationErrorConfig, localise_pose_log
 from curvitrack.sim.sensor_config import (
     AprilTagConfig,
     GnssConfig,
@@ -409,6 +410,7 @@ def simulate_sensors(
     camera: FollowerCamera | CameraPose | None = None,
     seed: int,
     config: SensorSuiteConfig | None = None,
+    localisation: LocalisationErrorConfig | None = None,
 ) -> dict[str, PoseLog | SensorLog]:
     """Simulate the named sensors over a truth trajectory.
 
@@ -419,6 +421,8 @@ def simulate_sensors(
             ``config.follower``) or a :class:`CameraPose` track with one pose per truth sample.
         seed: run seed; each sensor's noise depends only on (seed, sensor name).
         config: sensor configs (default :class:`SensorSuiteConfig`).
+        localisation: the UAV's state-estimate error (None: exact); the camera sensors'
+            world-frame poses are then seen through it (:mod:`curvitrack.sim.localisation`).
 
     Returns:
         name -> log: :class:`PoseLog` for the pose sensors (detected measurements only, extras
@@ -452,6 +456,11 @@ def simulate_sensors(
         times = sampler.sample_times(sensor.config.rate)
         if isinstance(sensor, PoseSensor):
             logs[name] = sensor.measure_many(times, sampler.deck(times), sampler.camera(times))
+            if localisation is not None and localisation.active:
+                log = logs[name]
+                span = (float(truth.t[0]), float(truth.t[-1]))
+                camera_at = sampler.camera(log.t).position
+                logs[name] = localise_pose_log(log, camera_at, localisation, seed, span)
         else:
             logs[name] = sensor.measure_many(times, sampler.deck(times))
     return logs
