@@ -7,6 +7,11 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.conditions_option import (
+    conditions_option,
+    resolve_conditions,
+    sea_state_option,
+)
 from curvitrack.configbase import require_finite
 from curvitrack.errors import InputError
 
@@ -28,7 +33,8 @@ def _names(text: str) -> list[str]:
 @click.option(
     "--seed", type=int, default=0, show_default=True, help="Seed of waves and sensor noise."
 )
-@click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
+@conditions_option
+@sea_state_option
 @click.option(
     "--sensors",
     "sensor_names",
@@ -55,13 +61,17 @@ def simulate(
     speed: float,
     duration: float,
     seed: int,
-    sea_state: str,
+    conditions_name: str,
+    sea_state: str | None,
     sensor_names: str,
     out: Path,
     force: bool,
     quiet: bool,
 ) -> None:
     """Simulate a vessel following a path in waves, with the deck sensors.
+
+    --conditions picks the rung of the ladder (ideal: waves only; vrx, rough: wind, gusts,
+    current, planar wave forces and the UAV's localisation error in the camera logs).
 
     Writes OUT/truth.csv (pose log plus vx, vy, vz, heading_rate, roll, pitch, surge, sway),
     one log per sensor (apriltag.csv, uvdar.csv: pose logs of the detections seen by a camera
@@ -73,8 +83,9 @@ def simulate(
     from curvitrack.io.poselog import write_pose_log
     from curvitrack.io.sensor_logs import sensor_file_name, write_sensor_folder
     from curvitrack.sim.sensors import SENSOR_NAMES, simulate_sensors
-    from curvitrack.sim.world import simulate_vessel
+    from curvitrack.sim.world import VesselSimConfig, simulate_vessel
 
+    rung = resolve_conditions(conditions_name, sea_state)
     require_finite("--speed", speed, positive=True)
     require_finite("--duration", duration, positive=True)
     if seed < 0:
@@ -93,10 +104,19 @@ def simulate(
             f"--out {out}: folder is not empty ({', '.join(held[:5])}"
             f"{', ...' if len(held) > 5 else ''}); choose a new folder or give --force"
         )
-    truth = simulate_vessel(scenario, vessel, speed, duration, seed, sea_state, progress=not quiet)
+    truth = simulate_vessel(
+        scenario,
+        vessel,
+        speed,
+        duration,
+        seed,
+        rung.sea_state,
+        config=VesselSimConfig(disturbances=rung.disturbances),
+        progress=not quiet,
+    )
     written = {"truth": write_pose_log(out / "truth.csv", truth.to_pose_log())}
     if names:
-        logs = simulate_sensors(truth, names=names, seed=seed)
+        logs = simulate_sensors(truth, names=names, seed=seed, localisation=rung.localisation)
         written.update(write_sensor_folder(out, logs))
     settings = {
         "scenario": scenario,
@@ -104,7 +124,8 @@ def simulate(
         "speed": speed,
         "duration": duration,
         "seed": seed,
-        "sea_state": sea_state,
+        "conditions": conditions_name,
+        "sea_state": rung.sea_state,
         "sensors": names,
     }
     written["settings"] = write_text(out / "run.json", json.dumps(settings, indent=2) + "\n")

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.conditions_option import chase_study_values, conditions_option
+
 _DEFAULT = click.core.ParameterSource.DEFAULT
 
 
@@ -40,7 +42,13 @@ def _parse_speeds(
     help="Comma-separated vessel speeds [m/s], e.g. 3,3.5,4,4.5,5: run the study at each (same "
     "seeds) into OUT/chase-<speed>ms/ and write OUT/speeds.md, speeds.json and speeds.png.",
 )
-@click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
+@conditions_option
+@click.option(
+    "--sea-state",
+    default="vrx-task",
+    show_default=True,
+    help="Wave preset; given, it replaces the rung's waves (--conditions).",
+)
 @click.option(
     "--lkf-sensors",
     type=click.Choice(["apriltag", "four"]),
@@ -77,6 +85,7 @@ def chase(
     vessel: str,
     speed: float,
     speeds: tuple[float, ...] | None,
+    conditions_name: str,
     sea_state: str,
     lkf_sensors: str,
     start: str,
@@ -84,10 +93,14 @@ def chase(
     as_json: bool,
     no_progress: bool,
 ) -> None:
-    """Triangle with 120 deg turns: the UAV follows and lands with CurviTrack vs the 12D LKF."""
+    """Triangle with 120 deg turns: the UAV follows and lands with CurviTrack vs the 12D LKF.
+
+    --conditions picks the rung of the ladder (ideal, vrx, rough: docs/simulator.md).
+    """
     from curvitrack.configbase import build_config, merge_values, read_toml
     from curvitrack.errors import InputError
     from curvitrack.io.files import check_output_folder
+    from curvitrack.sim.conditions import conditions
     from curvitrack.studies.chase_study import (
         ChaseStudyConfig,
         run_chase_study,
@@ -100,7 +113,10 @@ def chase(
     check_output_folder(out)
     if speeds is not None and ctx.get_parameter_source("speed") is not _DEFAULT:
         raise InputError("give --speed or --speeds, not both")
+    rung = conditions(conditions_name)
     options = {
+        # before sea_state: a --sea-state given on the command line replaces the rung's waves
+        "conditions_name": chase_study_values(rung),
         "attempts": {"attempts": attempts},
         "seed": {"seed": seed},
         "vessel": {"vessel": vessel},

@@ -7,6 +7,11 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.conditions_option import (
+    conditions_option,
+    resolve_conditions,
+    sea_state_option,
+)
 from curvitrack.cli.predictor_options import lateral_drag_option, predictor_overrides
 
 
@@ -22,7 +27,8 @@ from curvitrack.cli.predictor_options import lateral_drag_option, predictor_over
 )
 @click.option("--speed", type=float, default=1.3, show_default=True, help="Vessel speed [m/s].")
 @click.option("--vessel", default="wamv", show_default=True, help="Vessel preset.")
-@click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
+@conditions_option
+@sea_state_option
 @click.option("--seed", type=int, default=7, show_default=True, help="Evaluation seed.")
 @lateral_drag_option
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
@@ -31,7 +37,8 @@ def prediction(
     duration: float,
     speed: float,
     vessel: str,
-    sea_state: str,
+    conditions_name: str,
+    sea_state: str | None,
     seed: int,
     lateral_drag: float | None,
     as_json: bool,
@@ -46,10 +53,18 @@ def prediction(
         write_outputs,
     )
 
+    rung = resolve_conditions(conditions_name, sea_state)
     check_output_folder(out)
     settings = build_config(
         CaseSettings,
-        {"duration": duration, "speed": speed, "vessel": vessel, "sea_state": sea_state},
+        {
+            "duration": duration,
+            "speed": speed,
+            "vessel": vessel,
+            "sea_state": rung.sea_state,
+            "disturbances": rung.disturbances.model_dump(),
+            "localisation": rung.localisation.model_dump(),
+        },
         source="study options",
     )
     overrides = predictor_overrides(lateral_drag)

@@ -12,6 +12,8 @@ from curvitrack.io.sensor_logs import SensorLog
 from curvitrack.prediction.base import Predictor
 from curvitrack.prediction.registry import make_predictor, method_config
 from curvitrack.prediction.streams import merge_by_arrival
+from curvitrack.sim.disturbances import DisturbanceConfig
+from curvitrack.sim.localisation import LocalisationErrorConfig
 from curvitrack.studies.prediction_metrics import PredictionRun, run_predictions
 
 
@@ -26,6 +28,14 @@ class CaseSettings(Config):
     speed: float = Field(1.3, gt=0, description="commanded speed [m/s]")
     duration: float = Field(120.0, gt=0, description="simulated time [s]")
     sea_state: str = Field("vrx-task", description="wave preset (VRX task worlds)")
+    disturbances: DisturbanceConfig = Field(
+        default_factory=DisturbanceConfig,
+        description="wind, current and wave forces on the hull (off: the ideal rung)",
+    )
+    localisation: LocalisationErrorConfig = Field(
+        default_factory=LocalisationErrorConfig,
+        description="the UAV's localisation error seen in the camera poses (off: exact)",
+    )
     baseline_sensors: tuple[str, ...] = ("apriltag", "uvdar", "gnss", "imu")
     curvitrack_sensors: tuple[str, ...] = ("apriltag",)
     warmup_s: float = Field(10.0, ge=0, description="predictions issued earlier are not scored [s]")
@@ -45,12 +55,23 @@ class Case:
 def simulate_case(scenario: str, seed: int, settings: CaseSettings) -> Case:
     """Simulate the vessel and all four sensors (sensor noise seeded by ``seed``)."""
     from curvitrack.sim.sensors import simulate_sensors
-    from curvitrack.sim.world import simulate_vessel
+    from curvitrack.sim.world import VesselSimConfig, simulate_vessel
 
     truth = simulate_vessel(
-        scenario, settings.vessel, settings.speed, settings.duration, seed, settings.sea_state
+        scenario,
+        settings.vessel,
+        settings.speed,
+        settings.duration,
+        seed,
+        settings.sea_state,
+        config=VesselSimConfig(disturbances=settings.disturbances),
     )
-    logs = simulate_sensors(truth, names=("apriltag", "uvdar", "gnss", "imu"), seed=seed)
+    logs = simulate_sensors(
+        truth,
+        names=("apriltag", "uvdar", "gnss", "imu"),
+        seed=seed,
+        localisation=settings.localisation,
+    )
     return Case(scenario, seed, truth.to_pose_log(), logs)
 
 

@@ -1,0 +1,44 @@
+"""``--conditions`` and ``--sea-state``: the ladder of conditions shared by the simulating commands
+(rungs in :mod:`curvitrack.sim.conditions`)."""
+
+from __future__ import annotations
+
+import click
+
+#: ``--conditions``: the rung of the ladder; ``ideal`` keeps every earlier result.
+conditions_option = click.option(
+    "--conditions",
+    "conditions_name",
+    default="ideal",
+    show_default=True,
+    help="Ladder of conditions fixed in advance: ideal (waves only), vrx (VRX example world: "
+    "wind, gusts, current, wave forces, UAV localisation error), rough (docs/simulator.md).",
+)
+
+#: ``--sea-state``: the waves, replacing the rung's.
+sea_state_option = click.option(
+    "--sea-state",
+    default=None,
+    help="Wave preset (calm, vrx-task, moderate, rough); replaces the rung's waves "
+    "[default: the rung's, vrx-task for ideal and vrx].",
+)
+
+
+def resolve_conditions(name: str, sea_state: str | None):
+    """The rung ``name`` with its waves replaced by ``sea_state`` (None: the rung's); an unknown
+    rung or sea state is an :class:`~curvitrack.errors.InputError` naming the valid ones."""
+    from curvitrack.sim.conditions import conditions
+
+    return conditions(name).with_sea_state(sea_state)
+
+
+def chase_study_values(rung) -> dict:
+    """The fields of :class:`~curvitrack.studies.chase_study.ChaseStudyConfig` a rung sets:
+    its waves, the disturbances of the vessel's run and the UAV's localisation error."""
+    return {
+        "sea_state": rung.sea_state,
+        "chase": {
+            "vessel_sim": {"disturbances": rung.disturbances.model_dump()},
+            "localisation": rung.localisation.model_dump(),
+        },
+    }
