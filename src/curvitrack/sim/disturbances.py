@@ -189,6 +189,23 @@ class Disturbances:
         self._rng = rng
         self._noise: list[float] = []
         self.gust = 0.0
+        # the per-step constants, looked up once
+        self._wind_on, self._current_on = wind.active, current.active
+        self._wind_mean, self._gust_std, self._apparent = (
+            wind.mean_speed,
+            wind.gust_std,
+            wind.apparent,
+        )
+        self._wind_cos, self._wind_sin = (
+            math.cos(self.wind_direction),
+            math.sin(self.wind_direction),
+        )
+        self._wind_coefficients = wind.coefficients
+        self._gust_dt = self._gust_decay = self._gust_gain = math.nan
+        self._current = (
+            current.speed * math.cos(self.current_direction),
+            current.speed * math.sin(self.current_direction),
+        )
         self._wave_terms: list[tuple[float, ...]] = []
         if config.wave_forces.active and waves is not None:
             self._wave_terms = _wave_force_terms(config.wave_forces, vessel, waves)
@@ -199,6 +216,8 @@ class Disturbances:
         c = self.config.current
         if not c.active:
             return 0.0, 0.0
+        if c.variation == 0.0:
+            return self._current
         speed = c.speed + c.variation * math.sin(2.0 * math.pi * t / c.variation_period)
         return speed * math.cos(self.current_direction), speed * math.sin(self.current_direction)
 
@@ -214,67 +233,64 @@ class Disturbances:
         wind and waves, and the world-frame current (cx, cy) [m/s]. Advances the gust by dt."""
         ch, sh = math.cos(heading), math.sin(heading)
         fx = fy = fn = 0.0
-        wind = self.config.wind
-        if wind.active:
-            speed = self.wind_speed()
-            wx = speed * math.cos(self.wind_direction)
-            wy = speed * math.sin(self.wind_direction)
-            if wind.apparent:
+        if self._wind_on:
+            speed = self._wind_mean + self.gust
+            wx, wy = speed * self._wind_cos, speed * self._wind_sin
+            if self._apparent:
                 wx, wy = wx - vx, wy - vy
-            wu, wv = ch * wx + sh * wy, -sh * wx + ch * wy
-            cx_, cy_, cz_ = wind.coefficients
+            wu, wv = ch * wx + sh * wy, ch * wy - sh * wx
+            cx_, cy_, cz_ = self._wind_coefficients
             fx, fy, fn = cx_ * wu * abs(wu), cy_ * wv * abs(wv), -2.0 * cz_ * wu * wv
-            self._advance_gust(dt)
+            if self._gust_std > 0.0:
+                self._advance_gust(dt)
         if self._wave_terms:
             wx_, wy_, wn_ = self._wave_force(t, x, y, ch, sh)
             fx, fy, fn = fx + wx_, fy + wy_, fn + wn_
-        cx, cy = self.current_velocity(t)
+        cx, cy = self.current_velocity(t) if self._current_on else (0.0, 0.0)
         return fx, fy, fn, cx, cy
 
     def _advance_gust(self, dt: float) -> None:
         """The exact discrete step of the gust's Ornstein-Uhlenbeck process over ``dt``."""
-        wind = self.config.wind
-        if wind.gust_std <= 0.0:
-            return
         if not self._noise:
             self._noise = self._rng.standard_normal(_NOISE_BLOCK).tolist()
-        decay = math.exp(-dt / wind.gust_tau)
-        self.gust = (
-            decay * self.gust + wind.gust_std * math.sqrt(1.0 - decay * decay) * self._noise.pop()
-        )
+        if dt != self._gust_dt:
+            self._gust_dt = dt
+            self._gust_decay = math.exp(-dt / self.config.wind.gust_tau)
+            self._gust_gain = self._gust_std * math.sqrt(1.0 - self._gust_decay**2)
+        self.gust = self._gust_decay * self.gust + self._gust_gain * self._noise.pop()
 
     def _wave_force(
         self, t: float, x: float, y: float, ch: float, sh: float
     ) -> tuple[float, float, float]:
-        """The Froude-Krylov X, Y, N (module docstring) of every component, ramped in."""
-        ramp = 1.0 - math.exp(-t / self._wave_tau) if t > 0.0 else 0.0
+        """The Froude-Krylov X, Y, N (module docstring) of every component, ramped in; the
+        strip integrals sinc(z) and int x sin(kappa x) dx, z = kappa L / 2, by their series
+        near z = 0 where the closed forms lose precision."""
+        if t <= 0.0:
+            return 0.0, 0.0, 0.0
+        sin, cos = math.sin, math.cos
         fx = fy = fn = 0.0
-        for gain, kx, ky, w, phi, k, length in self._wave_terms:
+        for gain, kx, ky, w, phi, inv_k, half in self._wave_terms:
             theta = kx * x + ky * y - w * t + phi
-            cos_b = (kx * ch + ky * sh) / k  # wave direction relative to the heading
-            sin_b = (-kx * sh + ky * ch) / k
-            kappa = k * cos_b
-            z = 0.5 * kappa * length
-            along, moment_arm = _strip_integrals(z, kappa, length)
-            s = math.sin(theta)
-            fx += gain * cos_b * s * along
-            fy += gain * sin_b * s * along
-            fn += gain * sin_b * math.cos(theta) * moment_arm / length
+            kappa = kx * ch + ky * sh  # k cos(beta): the wave number along the hull
+            lateral = (ky * ch - kx * sh) * inv_k  # sin(beta)
+            z = kappa * half
+            if -1e-4 < z < 1e-4:
+                along, arm = 1.0 - z * z / 6.0, kappa * half**3 * (2.0 / 3.0)
+            else:
+                sz, cz = sin(z), cos(z)
+                along, arm = sz / z, 2.0 * (sz - z * cz) / (kappa * kappa)
+            f = gain * sin(theta) * along
+            fx += f * kappa * inv_k
+            fy += f * lateral
+            fn += gain * lateral * cos(theta) * arm / (2.0 * half)
+        ramp = 1.0 - math.exp(-t / self._wave_tau)
         return ramp * fx, ramp * fy, ramp * fn
-
-
-def _strip_integrals(z: float, kappa: float, length: float) -> tuple[float, float]:
-    """sinc(z) = (1/L) int sin-part, and int x sin(kappa x) dx over [-L/2, L/2] (z = kappa L / 2);
-    series near z = 0 where the closed forms lose precision."""
-    if abs(z) < 1e-4:
-        return 1.0 - z * z / 6.0, kappa * length**3 / 12.0
-    return math.sin(z) / z, 2.0 * (math.sin(z) - z * math.cos(z)) / (kappa * kappa)
 
 
 def _wave_force_terms(
     config: WaveForceConfig, vessel: VesselParams, waves: WaveField
 ) -> list[tuple[float, ...]]:
-    """Per component: rho V a w^2, kx, ky, w, phase, |k|, L (the constants of the force)."""
+    """Per component: rho V a w^2, kx, ky, w, phase, 1 / |k|, L / 2 (the force's constants)."""
     if vessel.hull_length is None:
         raise InputError(
             f"vessel {vessel.name!r}: wave forces need its hull_length, which is not set"
@@ -283,7 +299,6 @@ def _wave_force_terms(
     terms = []
     columns = (waves.amplitude, waves.kx, waves.ky, waves.omega, waves.phase)
     for a, kx, ky, w, phi in zip(*(c.tolist() for c in columns), strict=True):
-        k = math.hypot(kx, ky)
         gain = config.water_density * volume * a * w * w
-        terms.append((gain, kx, ky, w, phi, k, vessel.hull_length))
+        terms.append((gain, kx, ky, w, phi, 1.0 / math.hypot(kx, ky), 0.5 * vessel.hull_length))
     return terms
