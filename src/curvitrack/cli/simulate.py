@@ -21,7 +21,12 @@ def _names(text: str) -> list[str]:
 
 
 @click.command()
-@click.option("--scenario", required=True, help="Path: figure8, triangle or lawnmower.")
+@click.option(
+    "--scenario",
+    required=True,
+    help="Path: figure8, triangle or lawnmower; or a real-world preset of the paper: land-board "
+    "(up to 5 m/s), towed-dinghy (up to 2 m/s), usv-5m (up to 3 m/s), which fix the vessel.",
+)
 @click.option(
     "--vessel",
     default="wamv",
@@ -82,6 +87,7 @@ def simulate(
     from curvitrack.io.files import check_output_folder, write_text
     from curvitrack.io.poselog import write_pose_log
     from curvitrack.io.sensor_logs import sensor_file_name, write_sensor_folder
+    from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS, RealWorldConfig, simulate_real_world
     from curvitrack.sim.sensors import SENSOR_NAMES, simulate_sensors
     from curvitrack.sim.world import VesselSimConfig, simulate_vessel
 
@@ -104,16 +110,28 @@ def simulate(
             f"--out {out}: folder is not empty ({', '.join(held[:5])}"
             f"{', ...' if len(held) > 5 else ''}); choose a new folder or give --force"
         )
-    truth = simulate_vessel(
-        scenario,
-        vessel,
-        speed,
-        duration,
-        seed,
-        rung.sea_state,
-        config=VesselSimConfig(disturbances=rung.disturbances),
-        progress=not quiet,
-    )
+    sim_config = VesselSimConfig(disturbances=rung.disturbances)
+    if scenario in REAL_WORLD_SCENARIOS:
+        truth = simulate_real_world(
+            scenario,
+            speed,
+            duration,
+            seed,
+            rung.sea_state,
+            RealWorldConfig(vessel_sim=sim_config),
+        )
+        vessel = REAL_WORLD_SCENARIOS[scenario][1]
+    else:
+        truth = simulate_vessel(
+            scenario,
+            vessel,
+            speed,
+            duration,
+            seed,
+            rung.sea_state,
+            config=sim_config,
+            progress=not quiet,
+        )
     written = {"truth": write_pose_log(out / "truth.csv", truth.to_pose_log())}
     if names:
         logs = simulate_sensors(truth, names=names, seed=seed, localisation=rung.localisation)
