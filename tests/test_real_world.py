@@ -97,3 +97,14 @@ def test_simulate_command_runs_a_preset_and_refuses_what_it_cannot_hold(tmp_path
     assert main([*base, str(tmp_path / "b"), "--scenario", "towed-dinghy", "--speed", "3"]) == 2
     err = capsys.readouterr().err.strip()
     assert "towed-dinghy" in err and len(err.splitlines()) == 1
+
+
+def test_the_prediction_study_simulates_a_preset(tmp_path, capsys):
+    from curvitrack.studies.prediction_cases import CaseSettings, simulate_case
+
+    settings = CaseSettings(real_world="land-board", speed=3.0, duration=20.0)
+    case = simulate_case("figure8", 1, settings)
+    assert case.scenario == "land-board" and len(case.logs["apriltag"]) > 0
+    np.testing.assert_array_equal(case.truth.z, 0.0)
+    code = main(["study", "prediction", "--scenario", "jetski", "--out", str(tmp_path)])
+    assert code == 2 and "valid: land-board" in capsys.readouterr().err

@@ -27,6 +27,13 @@ from curvitrack.cli.predictor_options import lateral_drag_option, predictor_over
 )
 @click.option("--speed", type=float, default=1.3, show_default=True, help="Vessel speed [m/s].")
 @click.option("--vessel", default="wamv", show_default=True, help="Vessel preset.")
+@click.option(
+    "--scenario",
+    "real_world",
+    default=None,
+    help="A real-world preset in place of the vessel on the figure-8: land-board, towed-dinghy "
+    "or usv-5m (docs/simulator.md); --speed then defaults to the preset's (5, 2, 3 m/s).",
+)
 @conditions_option
 @sea_state_option
 @click.option("--seed", type=int, default=7, show_default=True, help="Evaluation seed.")
@@ -37,6 +44,7 @@ def prediction(
     duration: float,
     speed: float,
     vessel: str,
+    real_world: str | None,
     conditions_name: str,
     sea_state: str | None,
     seed: int,
@@ -54,6 +62,17 @@ def prediction(
     )
 
     rung = resolve_conditions(conditions_name, sea_state)
+    if real_world is not None:
+        from curvitrack.errors import InputError
+        from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS
+
+        if real_world not in REAL_WORLD_SCENARIOS:
+            raise InputError(
+                f"--scenario: unknown real-world scenario {real_world!r}; valid: "
+                f"{', '.join(REAL_WORLD_SCENARIOS)}"
+            )
+        if click.get_current_context().get_parameter_source("speed").name == "DEFAULT":
+            speed = REAL_WORLD_SCENARIOS[real_world][0]
     check_output_folder(out)
     settings = build_config(
         CaseSettings,
@@ -61,6 +80,7 @@ def prediction(
             "duration": duration,
             "speed": speed,
             "vessel": vessel,
+            "real_world": real_world,
             "sea_state": rung.sea_state,
             "disturbances": rung.disturbances.model_dump(),
             "localisation": rung.localisation.model_dump(),

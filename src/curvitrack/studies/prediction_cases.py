@@ -32,6 +32,11 @@ class CaseSettings(Config):
         default_factory=DisturbanceConfig,
         description="wind, current and wave forces on the hull (off: the ideal rung)",
     )
+    real_world: str | None = Field(
+        None,
+        description="a real-world preset (curvitrack.sim.real_world: land-board, towed-dinghy, "
+        "usv-5m) in place of the vessel on the scenario path; None: the vessel preset",
+    )
     localisation: LocalisationErrorConfig = Field(
         default_factory=LocalisationErrorConfig,
         description="the UAV's localisation error seen in the camera poses (off: exact)",
@@ -57,15 +62,29 @@ def simulate_case(scenario: str, seed: int, settings: CaseSettings) -> Case:
     from curvitrack.sim.sensors import simulate_sensors
     from curvitrack.sim.world import VesselSimConfig, simulate_vessel
 
-    truth = simulate_vessel(
-        scenario,
-        settings.vessel,
-        settings.speed,
-        settings.duration,
-        seed,
-        settings.sea_state,
-        config=VesselSimConfig(disturbances=settings.disturbances),
-    )
+    sim_config = VesselSimConfig(disturbances=settings.disturbances)
+    if settings.real_world is not None:
+        from curvitrack.sim.real_world import RealWorldConfig, simulate_real_world
+
+        truth = simulate_real_world(
+            settings.real_world,
+            settings.speed,
+            settings.duration,
+            seed,
+            settings.sea_state,
+            RealWorldConfig(vessel_sim=sim_config),
+        )
+        scenario = settings.real_world
+    else:
+        truth = simulate_vessel(
+            scenario,
+            settings.vessel,
+            settings.speed,
+            settings.duration,
+            seed,
+            settings.sea_state,
+            config=sim_config,
+        )
     logs = simulate_sensors(
         truth,
         names=("apriltag", "uvdar", "gnss", "imu"),

@@ -172,9 +172,17 @@ def write_outputs(out_dir: Path, result: StudyResult, settings: CaseSettings) ->
     """table.md, table.csv, predictions.png and results.json in ``out_dir`` (each atomically)."""
     from curvitrack.io.files import write_text
 
+    what = (
+        f"{settings.vessel} on the {EVALUATION_SCENARIO}"
+        if settings.real_world is None
+        else f"real-world scenario {settings.real_world}"
+    )
+    pushed = "on" if settings.disturbances.active else "off"
+    estimate = "on" if settings.localisation.active else "off"
     header = (
-        f"# Prediction study: {settings.vessel} on the {EVALUATION_SCENARIO} at "
-        f"{settings.speed:g} m/s, sea state {settings.sea_state}, {settings.duration:g} s, "
+        f"# Prediction study: {what} at "
+        f"{settings.speed:g} m/s, sea state {settings.sea_state}, disturbances {pushed}, UAV "
+        f"localisation error {estimate}, {settings.duration:g} s, "
         f"warm-up {settings.warmup_s:g} s, scored every {settings.every_s:g} s\n\n"
         f"CurviTrack: {', '.join(settings.curvitrack_sensors)}; baselines: "
         f"{', '.join(settings.baseline_sensors)}. Rejected measurements: {result.rejections}\n\n"
