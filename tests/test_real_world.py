@@ -108,3 +108,15 @@ def test_the_prediction_study_simulates_a_preset(tmp_path, capsys):
     np.testing.assert_array_equal(case.truth.z, 0.0)
     code = main(["study", "prediction", "--scenario", "jetski", "--out", str(tmp_path)])
     assert code == 2 and "valid: land-board" in capsys.readouterr().err
+
+
+def test_the_rungs_disturbances_push_the_towed_dinghy():
+    from curvitrack.sim.conditions import conditions
+    from curvitrack.sim.world import VesselSimConfig
+
+    pushed = RealWorldConfig(
+        vessel_sim=VesselSimConfig(disturbances=conditions("vrx").disturbances)
+    )
+    plain = simulate_real_world("towed-dinghy", 2.0, 30.0, seed=3)
+    windy = simulate_real_world("towed-dinghy", 2.0, 30.0, seed=3, config=pushed)
+    assert np.max(np.hypot(windy.x - plain.x, windy.y - plain.y)) > 0.05

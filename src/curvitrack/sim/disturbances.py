@@ -249,6 +249,13 @@ class Disturbances:
         cx, cy = self.current_velocity(t) if self._current_on else (0.0, 0.0)
         return fx, fy, fn, cx, cy
 
+    def sample_state(self, t: float, dt: float, state) -> tuple[float, float, float, float, float]:
+        """:meth:`sample` for a :class:`~curvitrack.sim.vessel.VesselState` (its position,
+        heading and body velocity)."""
+        c, s = math.cos(state.heading), math.sin(state.heading)
+        vx, vy = state.surge * c - state.sway * s, state.surge * s + state.sway * c
+        return self.sample(t, dt, state.x, state.y, state.heading, vx, vy)
+
     def _advance_gust(self, dt: float) -> None:
         """The exact discrete step of the gust's Ornstein-Uhlenbeck process over ``dt``."""
         if not self._noise:

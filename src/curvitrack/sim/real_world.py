@@ -294,9 +294,7 @@ def towed_dinghy_run(
         if pushes is None:
             push = (*line, 0.0, 0.0)
         else:
-            c, s = math.cos(state.heading), math.sin(state.heading)
-            vx, vy = state.surge * c - state.sway * s, state.surge * s + state.sway * c
-            fx, fy, fn, cx, cy = pushes.sample(t, dt, state.x, state.y, state.heading, vx, vy)
+            fx, fy, fn, cx, cy = pushes.sample_state(t, dt, state)
             push = (line[0] + fx, line[1] + fy, line[2] + fn, cx, cy)
         state = model.step(state, (0.0, 0.0), dt, push if any(push) else CALM)
         rows.append(state)

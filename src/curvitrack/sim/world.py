@@ -155,11 +155,8 @@ class VesselSimulator:
         if self.disturbances is None:
             self.state = self.model.step(self.state, self._command, dt)
         else:
-            s = self.state
-            c, sn = math.cos(s.heading), math.sin(s.heading)
-            vx, vy = s.surge * c - s.sway * sn, s.surge * sn + s.sway * c
-            push = self.disturbances.sample(self.t, dt, s.x, s.y, s.heading, vx, vy)
-            self.state = self.model.step(s, self._command, dt, push)
+            push = self.disturbances.sample_state(self.t, dt, self.state)
+            self.state = self.model.step(self.state, self._command, dt, push)
         self._since_control += dt
         self.t += dt
         return self.state
