@@ -120,3 +120,36 @@ def test_the_rungs_disturbances_push_the_towed_dinghy():
     plain = simulate_real_world("towed-dinghy", 2.0, 30.0, seed=3)
     windy = simulate_real_world("towed-dinghy", 2.0, 30.0, seed=3, config=pushed)
     assert np.max(np.hypot(windy.x - plain.x, windy.y - plain.y)) > 0.05
+
+
+@pytest.mark.parametrize(
+    "name, speed", [("land-board", 3.0), ("towed-dinghy", 2.0), ("usv-5m", 3.0)]
+)
+def test_the_chase_world_steps_every_preset(name, speed):
+    from curvitrack.sim.chase_config import ChaseConfig, check_chase
+    from curvitrack.sim.chase_world import ChaseWorld
+
+    config = ChaseConfig(scenario=name, speed=speed, duration=5.0, uav_start="following")
+    check_chase(config)
+    world = ChaseWorld(config, seed=1)
+    assert world.deck_size == (2.0, 2.0)
+    start = world.deck_truth()
+    world.advance(2.0)
+    moved = math.hypot(world.deck_truth().x - start.x, world.deck_truth().y - start.y)
+    assert 0.3 * speed * 2.0 < moved <= speed * 2.0 * 1.2
+    if name == "land-board":
+        assert world.deck.z == 0.0 and world.water_elevation(3.0, 4.0) == 0.0
+    too_fast = config.model_copy(update={"speed": 2.0 * speed + 1.0})
+    with pytest.raises(InputError, match=name):
+        check_chase(too_fast)
+
+
+def test_the_uav_lands_on_the_towed_dinghy():
+    from curvitrack.sim.chase_config import ChaseConfig
+    from curvitrack.sim.closed_loop import run_chase
+
+    config = ChaseConfig(
+        scenario="towed-dinghy", speed=2.0, duration=25.0, landing_time=6.0, uav_start="following"
+    )
+    run = run_chase(config, "curvitrack", seed=1)
+    assert run.contact is not None and run.contact.kind == "touchdown" and run.success

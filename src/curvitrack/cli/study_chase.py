@@ -42,6 +42,13 @@ def _parse_speeds(
     help="Comma-separated vessel speeds [m/s], e.g. 3,3.5,4,4.5,5: run the study at each (same "
     "seeds) into OUT/chase-<speed>ms/ and write OUT/speeds.md, speeds.json and speeds.png.",
 )
+@click.option(
+    "--scenario",
+    default="triangle",
+    show_default=True,
+    help="The deck's path: triangle, or a real-world preset of the paper: land-board (up to "
+    "5 m/s), towed-dinghy (up to 2 m/s), usv-5m (up to 3 m/s); give --speed within it.",
+)
 @conditions_option
 @click.option(
     "--sea-state",
@@ -85,6 +92,7 @@ def chase(
     vessel: str,
     speed: float,
     speeds: tuple[float, ...] | None,
+    scenario: str,
     conditions_name: str,
     sea_state: str,
     lkf_sensors: str,
@@ -117,6 +125,7 @@ def chase(
     options = {
         # before sea_state: a --sea-state given on the command line replaces the rung's waves
         "conditions_name": chase_study_values(rung),
+        "scenario": {"scenario": scenario},
         "attempts": {"attempts": attempts},
         "seed": {"seed": seed},
         "vessel": {"vessel": vessel},

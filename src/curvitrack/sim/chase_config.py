@@ -21,8 +21,13 @@ from curvitrack.errors import InputError
 from curvitrack.sim.localisation import LocalisationErrorConfig
 from curvitrack.sim.paths import SCENARIOS, Path, scenario_path, waypoints_path
 from curvitrack.sim.quadrotor_config import RangefinderConfig, UAVSimConfig
+from curvitrack.sim.real_world import (
+    REAL_WORLD_SCENARIOS,
+    RealWorldConfig,
+    check_real_world_speed,
+)
 from curvitrack.sim.sensor_config import AprilTagConfig, GnssConfig, ImuConfig, UvdarConfig
-from curvitrack.sim.vessel_presets import vessel_preset
+from curvitrack.sim.vessel_presets import VESSEL_PRESETS, vessel_preset
 from curvitrack.sim.world import VesselSimConfig, check_speed
 
 #: the extra scenario of the closed loop: a straight line along +x (waypoints_path, no turns).
@@ -33,7 +38,10 @@ class ChaseConfig(AutopilotSettings):
     """One chase: the vessel's run, the UAV, its sensors, and the autopilot's settings."""
 
     scenario: str = Field(
-        "triangle", description=f"vessel path: one of {', '.join([*SCENARIOS, STRAIGHT])}"
+        "triangle",
+        description=f"vessel path: one of {', '.join([*SCENARIOS, STRAIGHT])}; or a real-world "
+        "preset (land-board, towed-dinghy, usv-5m: curvitrack.sim.real_world), which fixes the "
+        "body carrying the deck (vessel is then not used)",
     )
     straight_length: float = Field(
         2000.0, gt=0.0, description="length of the 'straight' scenario's path [m]"
@@ -91,10 +99,9 @@ class ChaseConfig(AutopilotSettings):
 
     @model_validator(mode="after")
     def _clock(self) -> ChaseConfig:
-        if self.scenario not in (*SCENARIOS, STRAIGHT):
-            raise ValueError(
-                f"scenario: unknown {self.scenario!r}; valid: {', '.join([*SCENARIOS, STRAIGHT])}"
-            )
+        valid = (*SCENARIOS, STRAIGHT, *REAL_WORLD_SCENARIOS)
+        if self.scenario not in valid:
+            raise ValueError(f"scenario: unknown {self.scenario!r}; valid: {', '.join(valid)}")
         period = 1.0 / self.control_rate
         ratio = period / self.vessel_sim.dt
         if abs(ratio - round(ratio)) > 1e-6:
@@ -126,8 +133,14 @@ def check_chase(config: ChaseConfig) -> None:
     range from the follow and search heights, the gate offset in the footprint); the mission's
     deck size is the vessel's deck.
     """
-    params = vessel_preset(config.vessel)
-    check_speed(params, config.speed, config.vessel_sim)
+    if config.scenario in REAL_WORLD_SCENARIOS:
+        real = RealWorldConfig(vessel_sim=config.vessel_sim)
+        check_real_world_speed(config.scenario, config.speed, real)
+        body = REAL_WORLD_SCENARIOS[config.scenario][1]
+        params = vessel_preset(body if body in VESSEL_PRESETS else config.vessel)
+    else:
+        params = vessel_preset(config.vessel)
+        check_speed(params, config.speed, config.vessel_sim)
     bound = config.mpc.constraints.horizontal.speed
     if config.speed >= bound:
         raise InputError(

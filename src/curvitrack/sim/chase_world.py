@@ -25,6 +25,7 @@ from curvitrack.sim.camera import CameraPose
 from curvitrack.sim.chase_config import ChaseConfig, chase_path
 from curvitrack.sim.localisation import LocalisationError
 from curvitrack.sim.quadrotor import QuadrotorState
+from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS, RealWorldConfig, real_world_simulator
 from curvitrack.sim.sensors import DeckState
 from curvitrack.sim.uav_simulator import UAVSimulator
 from curvitrack.sim.vessel_presets import vessel_preset
@@ -60,19 +61,27 @@ class ChaseWorld:
 
     def __init__(self, config: ChaseConfig, seed: int) -> None:
         self.config = config
-        self.waves = WaveField(sea_state_config(config.sea_state), int(seed))
-        self.vessel = VesselSimulator(
-            vessel_preset(config.vessel), chase_path(config), config.speed, self.waves,
-            config.vessel_sim, seed=int(seed),
-        )  # fmt: skip
+        if config.scenario in REAL_WORLD_SCENARIOS:
+            land = config.scenario == "land-board"  # flat ground: no waves
+            waves = sea_state_config("calm" if land else config.sea_state)
+            self.waves = WaveField(waves, int(seed))
+            self.vessel = real_world_simulator(
+                config.scenario, config.speed, config.duration, int(seed), self.waves,
+                RealWorldConfig(vessel_sim=config.vessel_sim),
+            )  # fmt: skip
+        else:
+            self.waves = WaveField(sea_state_config(config.sea_state), int(seed))
+            self.vessel = VesselSimulator(
+                vessel_preset(config.vessel), chase_path(config), config.speed, self.waves,
+                config.vessel_sim, seed=int(seed),
+            )  # fmt: skip
         self.t = 0.0
         self.deck = self.previous_deck = self.vessel.deck()
         position, velocity = self._uav_start()
         self.uav = UAVSimulator(
             config.uav, config.mpc.constraints, position, self.vessel.heading, velocity
         )
-        params = self.vessel.vessel
-        self.deck_size = (params.deck_length, params.deck_width)
+        self.deck_size = self.vessel.deck_size
         #: the highest possible wave crest [m]: the sum of the wave amplitudes
         self._max_elevation = float(np.sum(np.abs(self.waves.amplitude)))
         #: the UAV state estimate's error (None: the estimate is the truth)

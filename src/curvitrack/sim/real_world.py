@@ -37,9 +37,9 @@ from curvitrack.geometry import wrap_to_pi
 from curvitrack.sim.disturbances import Disturbances
 from curvitrack.sim.paths import ScenarioGeometry, scenario_path
 from curvitrack.sim.trajectory import VesselTrajectory
-from curvitrack.sim.vessel import CALM, VesselModel, VesselState
+from curvitrack.sim.vessel import VesselModel, VesselState
 from curvitrack.sim.vessel_presets import vessel_preset
-from curvitrack.sim.waves import WaveField
+from curvitrack.sim.waves import DeckMotion, WaveField
 from curvitrack.sim.waves import sea_state as sea_state_config
 from curvitrack.sim.world import VesselSimConfig, _trajectory
 
@@ -129,6 +129,45 @@ def _limit(name: str, speed: float, limit: float, reason: str) -> float:
     return speed
 
 
+def check_real_world_speed(name: str, speed: float, config: RealWorldConfig) -> float:
+    """Validate a commanded speed [m/s] for scenario ``name`` and return it; an unknown name or
+    a speed the scenario cannot hold is an :class:`InputError` naming it."""
+    if name not in REAL_WORLD_SCENARIOS:
+        raise InputError(
+            f"unknown real-world scenario {name!r}; valid: {', '.join(REAL_WORLD_SCENARIOS)}"
+        )
+    if name == "land-board":
+        return _limit(name, speed, config.land_board.max_speed, "a person drags the board at")
+    if name == "towed-dinghy":
+        return _limit(name, speed, config.tow.max_speed, "the paddle boat tows at")
+    return _limit(name, speed, config.usv_max_speed, "the 4-5 m USV runs at")
+
+
+def real_world_simulator(
+    name: str,
+    speed: float,
+    duration: float,
+    seed: int,
+    waves: WaveField | None,
+    config: RealWorldConfig | None = None,
+):
+    """The stepping simulator of scenario ``name`` (the interface of
+    :class:`~curvitrack.sim.world.VesselSimulator`), for a run of ``duration`` [s]; the land
+    board ignores ``waves``."""
+    config = config or RealWorldConfig()
+    speed = check_real_world_speed(name, speed, config)
+    if name == "land-board":
+        return LandBoardSimulator(config.land_board, speed, seed)
+    if name == "towed-dinghy":
+        return TowedDinghySimulator(config, speed, seed, waves)
+    from curvitrack.sim.manoeuvres import manoeuvre_run
+    from curvitrack.sim.world import VesselSimulator
+
+    params = vessel_preset("usv-5m")
+    run = manoeuvre_run("random", params, speed, duration, seed, sim_config=config.vessel_sim)
+    return VesselSimulator(params, run.path, run.speed, waves, run.config, seed=seed)
+
+
 def simulate_real_world(
     name: str,
     speed: float | None,
@@ -145,21 +184,15 @@ def simulate_real_world(
         InputError: an unknown name (listing the valid ones), a bad speed or duration, a speed
             the scenario cannot hold.
     """
-    if name not in REAL_WORLD_SCENARIOS:
-        raise InputError(
-            f"unknown real-world scenario {name!r}; valid: {', '.join(REAL_WORLD_SCENARIOS)}"
-        )
     config = config or RealWorldConfig()
-    speed = REAL_WORLD_SCENARIOS[name][0] if speed is None else speed
+    if speed is None and name in REAL_WORLD_SCENARIOS:
+        speed = REAL_WORLD_SCENARIOS[name][0]
+    speed = check_real_world_speed(name, speed, config)
     duration = require_finite("duration", duration, positive=True)
     if name == "land-board":
-        board = config.land_board
-        speed = _limit(name, speed, board.max_speed, "a person drags the board at")
-        return land_board_run(board, speed, duration, seed, config.vessel_sim.dt)
+        return land_board_run(config.land_board, speed, duration, seed, config.vessel_sim.dt)
     if name == "towed-dinghy":
-        speed = _limit(name, speed, config.tow.max_speed, "the paddle boat tows at")
         return towed_dinghy_run(config, speed, duration, seed, sea_state)
-    speed = _limit(name, speed, config.usv_max_speed, "the 4-5 m USV runs at")
     from curvitrack.sim.manoeuvres import manoeuvre_run
     from curvitrack.sim.world import simulate_on_path
 
@@ -170,41 +203,100 @@ def simulate_real_world(
     )
 
 
+class LandBoardSimulator:
+    """The land board (module docstring), advanced one step at a time like
+    :class:`~curvitrack.sim.world.VesselSimulator` (``state``, ``t``, ``heading``,
+    ``velocity_world``, ``deck()``, ``deck_size``, ``step(dt)``).
+
+    ``state`` is a :class:`~curvitrack.sim.vessel.VesselState`: position, heading (direction of
+    travel + slip), body-frame velocity and yaw rate (course rate + slip rate); no thrusters.
+    """
+
+    def __init__(self, config: LandBoardConfig, speed: float, seed: int) -> None:
+        self.config = config
+        self.speed = speed
+        self._rng = np.random.default_rng([int(seed), 0x4C414E44])  # "LAND"
+        self.t = 0.0
+        self._x = self._y = self._course = self._rate = self._slip = 0.0
+        self._u = speed * 0.5 * (1.0 + config.min_speed_fraction)
+        self._next_change = 0.0
+        self._targets = (0.0, 0.0, 0.0)
+        self._slip_rate = 0.0
+        self._draw()
+        self.state = self._state()
+        self.deck_size = (2.0, 2.0)  # the paper's 2 m x 2 m board
+
+    def _draw(self) -> None:
+        """New targets (speed, turn rate, slip) when the current segment is over."""
+        c, rng = self.config, self._rng
+        if self.t < self._next_change:
+            return
+        lo, hi = c.segment
+        self._next_change = self.t + rng.uniform(lo, hi)
+        target_u = self.speed * rng.uniform(c.min_speed_fraction, 1.0)
+        straight = rng.random() < c.straight_probability
+        target_rate = 0.0 if straight else rng.uniform(-1.0, 1.0) * c.max_turn_rate
+        max_slip = math.radians(c.max_slip_deg)
+        self._targets = (target_u, target_rate, rng.uniform(-max_slip, max_slip))
+
+    def _state(self) -> VesselState:
+        u, slip = self._u, self._slip
+        return VesselState(
+            self._x,
+            self._y,
+            self._course + slip,
+            u * math.cos(slip),
+            -u * math.sin(slip),
+            self._rate + self._slip_rate,
+        )
+
+    def step(self, dt: float) -> VesselState:
+        """Advance by ``dt`` [s]: the runner's speed and turn rate move toward their targets
+        within the limits, the slip toward its target with its time constant."""
+        c = self.config
+        target_u, target_rate, target_slip = self._targets
+        du = min(max(target_u - self._u, -c.max_acceleration * dt), c.max_acceleration * dt)
+        dr = min(max(target_rate - self._rate, -c.turn_rate_change * dt), c.turn_rate_change * dt)
+        self._x += self._u * math.cos(self._course) * dt
+        self._y += self._u * math.sin(self._course) * dt
+        self._course += self._rate * dt
+        self._u += du
+        self._rate += dr
+        slip_step = (target_slip - self._slip) * (1.0 - math.exp(-dt / c.slip_tau))
+        self._slip += slip_step
+        self._slip_rate = slip_step / dt
+        self.t += dt
+        self._draw()
+        self.state = self._state()
+        return self.state
+
+    @property
+    def heading(self) -> float:
+        """Heading [rad], wrapped to [-pi, pi)."""
+        return float(wrap_to_pi(self.state.heading))
+
+    @property
+    def velocity_world(self) -> tuple[float, float]:
+        """World-frame velocity (vx, vy) [m/s]: along the direction of travel."""
+        return self._u * math.cos(self._course), self._u * math.sin(self._course)
+
+    def deck(self) -> DeckMotion:
+        """No waves on land."""
+        return DeckMotion(0.0, 0.0, 0.0, 0.0)
+
+
 def land_board_run(
     config: LandBoardConfig, speed: float, duration: float, seed: int, dt: float
 ) -> VesselTrajectory:
     """The land board's truth (module docstring): ``speed`` is the run's top speed [m/s]."""
-    rng = np.random.default_rng([int(seed), 0x4C414E44])  # "LAND"
+    sim = LandBoardSimulator(config, speed, seed)
     steps = round(duration / dt)
+    rows = [(*sim.state[:6], *sim.velocity_world)]
+    for _ in range(steps):
+        sim.step(dt)
+        rows.append((*sim.state[:6], *sim.velocity_world))
+    x, y, heading, surge, sway, yaw_rate, vx, vy = np.asarray(rows).T
     t = np.arange(steps + 1) * dt
-    x = y = course = 0.0
-    u, rate, slip = speed * 0.5 * (1.0 + config.min_speed_fraction), 0.0, 0.0
-    target_u = target_rate = target_slip = 0.0
-    next_change = 0.0
-    max_slip = math.radians(config.max_slip_deg)
-    rows = np.empty((steps + 1, 5))  # x, y, course, speed, slip
-    for k in range(steps + 1):
-        if t[k] >= next_change:
-            lo, hi = config.segment
-            next_change = t[k] + rng.uniform(lo, hi)
-            target_u = speed * rng.uniform(config.min_speed_fraction, 1.0)
-            straight = rng.random() < config.straight_probability
-            target_rate = 0.0 if straight else rng.uniform(-1.0, 1.0) * config.max_turn_rate
-            target_slip = rng.uniform(-max_slip, max_slip)
-        rows[k] = (x, y, course, u, slip)
-        du = min(max(target_u - u, -config.max_acceleration * dt), config.max_acceleration * dt)
-        dr = min(
-            max(target_rate - rate, -config.turn_rate_change * dt), config.turn_rate_change * dt
-        )
-        x += u * math.cos(course) * dt
-        y += u * math.sin(course) * dt
-        course += rate * dt
-        u += du
-        rate += dr
-        slip += (target_slip - slip) * (1.0 - math.exp(-dt / config.slip_tau))
-    x, y, course, u, slip = rows.T
-    heading = course + slip
-    vx, vy = u * np.cos(course), u * np.sin(course)
     zero = np.zeros_like(t)
     return VesselTrajectory(
         t=t,
@@ -217,9 +309,9 @@ def land_board_run(
         vx=vx,
         vy=vy,
         vz=zero,
-        heading_rate=np.gradient(heading, t),
-        surge=u * np.cos(slip),
-        sway=-u * np.sin(slip),
+        heading_rate=yaw_rate,
+        surge=surge,
+        sway=sway,
         thrust_left=zero,
         thrust_right=zero,
     )
@@ -252,51 +344,88 @@ def tow_force(
     return fu, fv, bow * fv
 
 
+class TowedDinghySimulator:
+    """The towed dinghy (module docstring), advanced one step at a time like
+    :class:`~curvitrack.sim.world.VesselSimulator`; ``speed`` is the tow boat's mean speed."""
+
+    def __init__(
+        self, config: RealWorldConfig, speed: float, seed: int, waves: WaveField | None
+    ) -> None:
+        tow, sim = config.tow, config.vessel_sim
+        self.config, self.speed, self.waves = config, speed, waves
+        self.vessel = vessel_preset("dinghy")
+        self.deck_size = (self.vessel.deck_length, self.vessel.deck_width)
+        self.model = VesselModel(self.vessel)
+        self.path = scenario_path("figure8", ScenarioGeometry().scaled(tow.geometry_scale))
+        active = sim.disturbances.active
+        self.disturbances = (
+            Disturbances(sim.disturbances, self.vessel, waves, seed) if active else None
+        )
+        self._m11 = self.vessel.mass + self.vessel.added_mass_surge
+        self._bow = 0.5 * self.vessel.hull_length
+        self._phase = np.random.default_rng([int(seed), 0x544F57]).uniform(0.0, 2.0 * math.pi)
+        self._omega = 2.0 * math.pi / tow.stroke_period
+        # start in line behind the boat, at its speed, the line just taut
+        px, py, heading0, _ = self.path.sample(0.0)
+        back = tow.line_length + self._bow
+        x0, y0 = px - back * math.cos(heading0), py - back * math.sin(heading0)
+        self.state = VesselState(x0, y0, heading0, speed)
+        self.t = 0.0
+
+    def boat(self, t: float) -> tuple[float, float, float, float]:
+        """The tow boat's stern position and velocity at ``t`` [s]: arc length s(t) with the
+        paddle strokes' surge."""
+        tow, w, phase = self.config.tow, self._omega, self._phase
+        s = self.speed * t + tow.stroke_surge * self.speed / w * (
+            math.sin(w * t + phase) - math.sin(phase)
+        )
+        v = self.speed * (1.0 + tow.stroke_surge * math.cos(w * t + phase))
+        px, py, heading, _ = self.path.sample(s)
+        return px, py, v * math.cos(heading), v * math.sin(heading)
+
+    def step(self, dt: float) -> VesselState:
+        """Advance by ``dt`` [s]: the line's pull and the disturbances held over the step."""
+        state = self.state
+        fu, fv, fn = tow_force(self.config.tow, self._m11, self._bow, state, *self.boat(self.t))
+        if self.disturbances is None:
+            push = (fu, fv, fn, 0.0, 0.0)
+        else:
+            fx, fy, n, cx, cy = self.disturbances.sample_state(self.t, dt, state)
+            push = (fu + fx, fv + fy, fn + n, cx, cy)
+        self.state = self.model.step(state, (0.0, 0.0), dt, push)
+        self.t += dt
+        return self.state
+
+    @property
+    def heading(self) -> float:
+        """Heading [rad], wrapped to [-pi, pi)."""
+        return float(wrap_to_pi(self.state.heading))
+
+    @property
+    def velocity_world(self) -> tuple[float, float]:
+        """World-frame (ENU) velocity (vx, vy) [m/s]."""
+        s = self.state
+        c, sn = math.cos(s.heading), math.sin(s.heading)
+        return s.surge * c - s.sway * sn, s.surge * sn + s.sway * c
+
+    def deck(self) -> DeckMotion:
+        """The deck's wave motion now (zeros on flat water)."""
+        if self.waves is None:
+            return DeckMotion(0.0, 0.0, 0.0, 0.0)
+        s = self.state
+        return DeckMotion(*self.waves.deck_state(self.t, s.x, s.y, s.heading, *self.velocity_world))
+
+
 def towed_dinghy_run(
     config: RealWorldConfig, speed: float, duration: float, seed: int, sea_state: str
 ) -> VesselTrajectory:
     """The towed dinghy's truth (module docstring); ``speed`` is the tow boat's mean speed."""
-    tow = config.tow
-    sim = config.vessel_sim
-    params = vessel_preset("dinghy")
-    model = VesselModel(params)
     waves = WaveField(sea_state_config(sea_state), int(seed))
-    path = scenario_path("figure8", ScenarioGeometry().scaled(tow.geometry_scale))
-    pushes = (
-        Disturbances(sim.disturbances, params, waves, seed) if sim.disturbances.active else None
-    )
-    m11 = params.mass + params.added_mass_surge
-    bow = 0.5 * params.hull_length
-    phase = np.random.default_rng([int(seed), 0x544F57]).uniform(0.0, 2.0 * math.pi)  # "TOW"
-    omega = 2.0 * math.pi / tow.stroke_period
-
-    def boat(t: float) -> tuple[float, float, float, float]:
-        """The tow boat's stern position and velocity at t: arc length s(t) with strokes."""
-        s = speed * t + tow.stroke_surge * speed / omega * (
-            math.sin(omega * t + phase) - math.sin(phase)
-        )
-        v = speed * (1.0 + tow.stroke_surge * math.cos(omega * t + phase))
-        px, py, heading, _ = path.sample(s)
-        return px, py, v * math.cos(heading), v * math.sin(heading)
-
-    # start in line behind the boat, at its speed, the line just taut
-    px, py, heading0, _ = path.sample(0.0)
-    back = tow.line_length + bow
-    state = VesselState(
-        px - back * math.cos(heading0), py - back * math.sin(heading0), heading0, speed
-    )
-    steps = round(duration / sim.dt)
-    rows = [state]
-    dt = sim.dt
-    for k in range(steps):
-        t = k * dt
-        line = tow_force(tow, m11, bow, state, *boat(t))
-        if pushes is None:
-            push = (*line, 0.0, 0.0)
-        else:
-            fx, fy, fn, cx, cy = pushes.sample_state(t, dt, state)
-            push = (line[0] + fx, line[1] + fy, line[2] + fn, cx, cy)
-        state = model.step(state, (0.0, 0.0), dt, push if any(push) else CALM)
-        rows.append(state)
+    sim = TowedDinghySimulator(config, speed, seed, waves)
+    dt = config.vessel_sim.dt
+    steps = round(duration / dt)
+    rows = [sim.state]
+    for _ in range(steps):
+        rows.append(sim.step(dt))
     flat = np.fromiter(itertools.chain.from_iterable(rows), dtype=float, count=len(rows) * 8)
     return _trajectory(np.arange(steps + 1) * dt, flat.reshape(len(rows), 8), waves)

@@ -176,6 +176,11 @@ class VesselSimulator:
         return float(vx), float(vy)
 
     @property
+    def deck_size(self) -> tuple[float, float]:
+        """The landing deck's length and width [m]."""
+        return self.vessel.deck_length, self.vessel.deck_width
+
+    @property
     def cross_track(self) -> float:
         """Cross-track error at the last autopilot update [m], positive left of the path."""
         return self.guidance.cross_track

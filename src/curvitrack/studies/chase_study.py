@@ -77,6 +77,11 @@ class ChaseStudyConfig(Config):
         gt=0.0,
         description="vessel speed [m/s]: the paper's fastest water run (sub-5 m USV, 3 m/s)",
     )
+    scenario: str = Field(
+        "triangle",
+        description="the deck's path: the triangle with 120 deg turns (the study's), or a "
+        "real-world preset (land-board, towed-dinghy, usv-5m: curvitrack.sim.real_world)",
+    )
     sea_state: str = Field("vrx-task", description="wave preset (VRX task worlds)")
     uav_start: Literal["following", "ahead"] = Field(
         "following",
@@ -140,7 +145,7 @@ class ChaseStudyConfig(Config):
         values = self.chase.model_dump()
         values.update(
             sensors=self.sensors(method),
-            scenario="triangle",
+            scenario=self.scenario,
             vessel=self.vessel,
             speed=self.speed,
             sea_state=self.sea_state,
