@@ -55,7 +55,8 @@ def gated_update(
     _, solved, info = dposv(S, rhs)
     if info != 0:
         solved = np.linalg.solve(S, rhs)
-    d2 = float(y.dot(solved[:, 0]))
+    with np.errstate(over="ignore", invalid="ignore"):  # a wild value: d2 = inf, rejected
+        d2 = float(y.dot(solved[:, 0]))
     if not d2 <= threshold:  # also catches NaN
         return d2
     x_new = x + C.dot(solved[:, 0])
