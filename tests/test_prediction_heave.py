@@ -7,6 +7,7 @@ import pytest
 
 from curvitrack.errors import InputError
 from curvitrack.prediction.base import NON_FINITE, NOT_INCREASING
+from curvitrack.prediction.config import HeaveConfig
 from curvitrack.prediction.heave import HeavePredictor
 
 MODES = ((0.30, 0.20, 0.4), (0.10, 0.33, -1.0))  # amplitude [m], frequency [Hz], phase [rad]
@@ -20,7 +21,9 @@ def deck(t):
 
 def test_recovers_a_two_sine_deck_motion():
     rng = np.random.default_rng(4)
-    predictor = HeavePredictor()
+    # the mode model alone (Gupta et al. 2022): the nowcast adds ~1 cm of noise at 1 s on a deck
+    # the modes hold exactly (measured 0.030 against 0.019 m)
+    predictor = HeavePredictor(HeaveConfig(measurement_std=0.02, nowcast_window_s=0.0))
     errors, rate_errors, stds = [], [], []
     for t in np.arange(0.0, 60.0, 0.1):
         z, _ = deck(t)
@@ -109,3 +112,29 @@ def test_heave_scoring_needs_a_truth_with_vz_and_something_to_score():
         score_heave_forecasts(bare, poses, configs, horizons)
     with pytest.raises(InputError, match="warm-up"):
         score_heave_forecasts(truth, poses, configs, horizons, warmup=25.0)
+
+
+def test_the_nowcast_follows_a_broadband_deck_that_the_modes_do_not_hold():
+    rng = np.random.default_rng(8)
+    frequencies = rng.uniform(0.12, 0.5, 40)  # [Hz]: a broadband sea of 40 components
+    amplitudes, phases = rng.rayleigh(0.02, 40), rng.uniform(0, 2 * np.pi, 40)
+
+    def broadband(t):
+        arg = 2 * np.pi * np.multiply.outer(t, frequencies) + phases
+        return (amplitudes * np.sin(arg)).sum(-1), (amplitudes * 2 * np.pi * frequencies
+                                                     * np.cos(arg)).sum(-1)  # fmt: skip
+
+    configs = {"modes": HeaveConfig(nowcast_window_s=0.0), "nowcast": HeaveConfig()}
+    errors = {}
+    for name, config in configs.items():
+        predictor, rate_errors = HeavePredictor(config), []
+        for t in np.arange(0.0, 90.0, 1 / 30):
+            z, _ = broadband(t)
+            predictor.update(float(t), float(z + rng.normal(0, 0.005)))
+            if t > 30.0:
+                p = predictor.predict([0.05, 0.25])
+                rate_errors.append(np.abs(p.vz - broadband(p.t)[1]))
+        errors[name] = np.mean(rate_errors, axis=0)
+    # measured: 0.036 against 0.097 m/s at 0.05 s, 0.074 against 0.109 m/s at 0.25 s
+    assert errors["nowcast"][0] < 0.5 * errors["modes"][0], errors
+    assert errors["nowcast"][1] < errors["modes"][1], errors

@@ -444,6 +444,16 @@ class HeaveConfig(Config):
         description="random walk of mode amplitudes [m/sqrt(s)] (tuned, docs/prediction.md)",
     )
     reinit_gap_s: float = Field(2.0, gt=0, description="a longer gap empties the window [s]")
+    nowcast_window_s: float = Field(
+        0.5,
+        ge=0,
+        description="the nowcast fits the modes' residual over this last span [s] (tuned, "
+        "docs/prediction.md); 0: off, Gupta et al. 2022's predictor alone",
+    )
+    nowcast_order: int = Field(2, ge=0, le=3, description="the nowcast's polynomial degree")
+    nowcast_decay_s: float = Field(
+        1.0, gt=0, description="the nowcast fades as exp(-tau / this) [s] (tuned)"
+    )
 
     @model_validator(mode="after")
     def _window_holds_a_mode(self) -> HeaveConfig:

@@ -15,6 +15,17 @@ spans one period of ``min_frequency_hz`` to within half a step of the resampling
 window keeps the samples of the last ``window_s``, so with the default 20 s = 1 / 0.05 Hz its span
 is just below 20 s unless a sample falls on the boundary). Prediction: z
 and its rate dz/dt [m/s] at future times with the standard deviation of z.
+
+**Nowcast** (our addition, docs/prediction.md "Heave"): a few modes do not hold a broadband sea,
+and the mode model's rate is poor even now. The residual of the last ``nowcast_window_s`` of
+samples against the current mode model is fitted by a polynomial of ``nowcast_order`` in time
+(least squares); its level r0 and rate r1 at the latest sample, each shrunk by its
+signal-to-noise r^2 / (r^2 + var) (var from ``measurement_std``), continue as a line faded out as
+exp(-tau / T), T = ``nowcast_decay_s``:
+
+    z(tau) = modes(tau) + (r0 + r1 tau) exp(-tau / T),   vz(tau) = d/dtau of the same
+
+so that short horizons follow the recent samples and long ones the modes.
 """
 
 from __future__ import annotations
@@ -58,6 +69,7 @@ class HeavePredictor:
         self._t0 = 0.0
         self._last_fit = -math.inf
         self.t: float | None = None
+        self._recent: deque[tuple[float, float]] = deque()  # the nowcast's samples (t, z)
 
     def update(self, t: float, z: float) -> UpdateResult:
         """Take one deck height sample z [m] at time t [s] (strictly increasing)."""
@@ -68,6 +80,7 @@ class HeavePredictor:
         c = self.config
         if self.t is not None and t - self.t > c.reinit_gap_s:
             self._window.clear()
+            self._recent.clear()
             self._theta = self._P = None
             self.frequencies = np.empty(0)
             self._last_fit = -math.inf
@@ -91,6 +104,9 @@ class HeavePredictor:
         self._window.append((t, z))
         while self._window[0][0] < t - c.window_s:
             self._window.popleft()
+        self._recent.append((t, z))
+        while self._recent[0][0] < t - c.nowcast_window_s:
+            self._recent.popleft()
         span = t - self._window[0][0]
         needed = 1.0 / c.min_frequency_hz - 0.5 / c.resample_rate_hz
         if t - self._last_fit >= c.refit_interval_s and span >= needed:
@@ -164,6 +180,29 @@ class HeavePredictor:
         dH[:, 1::2] = -H[:, 2::2] * self.frequencies
         dH[:, 2::2] = H[:, 1::2] * self.frequencies
         variance = np.sum((H @ self._P) * H, axis=1)
-        return HeavePrediction(
-            t, H @ self._theta, dH @ self._theta, np.sqrt(np.maximum(variance, 0))
+        z, vz = H @ self._theta, dH @ self._theta
+        nowcast = self._nowcast(h)
+        if nowcast is not None:
+            z, vz = z + nowcast[0], vz + nowcast[1]
+        return HeavePrediction(t, z, vz, np.sqrt(np.maximum(variance, 0)))
+
+    def _nowcast(self, h: Array) -> tuple[Array, Array] | None:
+        """The faded residual line (module docstring) and its rate at horizons ``h`` [s]; None
+        when off or when the nowcast window holds too few samples to fit it."""
+        c = self.config
+        order = c.nowcast_order
+        if c.nowcast_window_s <= 0.0 or len(self._recent) < order + 2:
+            return None
+        times, values = np.array(self._recent).T
+        residual = values - self._regressors(times) @ self._theta
+        V = np.vander(times - self.t, order + 1, increasing=True)
+        coefficients, *_ = np.linalg.lstsq(V, residual, rcond=None)
+        variances = c.measurement_std**2 * np.diag(np.linalg.pinv(V.T @ V))
+        # level and rate now, each shrunk by its signal-to-noise (r^2 / (r^2 + var))
+        level, rate = (
+            coefficients[k] ** 3 / (coefficients[k] ** 2 + variances[k]) if k <= order else 0.0
+            for k in (0, 1)
         )
+        fade = np.exp(-h / c.nowcast_decay_s)
+        line = level + rate * h
+        return line * fade, (rate - line / c.nowcast_decay_s) * fade
