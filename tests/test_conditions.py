@@ -96,3 +96,9 @@ def test_the_chase_study_gets_the_rung_in_its_closed_loop():
     assert chase.sea_state == "rough"
     assert chase.vessel_sim.disturbances == conditions("rough").disturbances
     assert chase.localisation == conditions("rough").localisation
+
+
+def test_bench_sim_vessel_times_the_disturbed_run_beside_the_plain_one(capsys):
+    assert main(["bench", "sim-vessel", "--duration", "5", "--repeats", "1", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["disturbed_median_s"] > 0.0 and result["median_s"] > 0.0
