@@ -102,3 +102,14 @@ def test_bench_sim_vessel_times_the_disturbed_run_beside_the_plain_one(capsys):
     assert main(["bench", "sim-vessel", "--duration", "5", "--repeats", "1", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["disturbed_median_s"] > 0.0 and result["median_s"] > 0.0
+
+
+def test_a_negative_wind_in_a_study_config_file_names_the_field(tmp_path, capsys):
+    config = tmp_path / "study.toml"
+    config.write_text("[chase.vessel_sim.disturbances.wind]\nmean_speed = -3.0\n")
+    code = main(
+        ["study", "chase", "--workers", "1", "--out", str(tmp_path / "out"), "--no-progress",
+         "--config", str(config)]
+    )  # fmt: skip
+    assert code == 2
+    assert "chase.vessel_sim.disturbances.wind.mean_speed" in capsys.readouterr().err
