@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from curvitrack.configbase import build_config
+from curvitrack.control.uav_model import POSITION
 from curvitrack.errors import InputError
 from curvitrack.sim.chase_config import ChaseConfig
 from curvitrack.sim.chase_world import ChaseWorld
@@ -92,13 +93,19 @@ def test_the_chase_acts_on_the_estimated_state():
     config = ChaseConfig(scenario="straight", duration=4.0, localisation=VRX_RUNG)
     world = ChaseWorld(config, seed=5)
     truth, estimate = world.uav.mpc_state(), world.estimated_uav_state()
-    np.testing.assert_allclose(estimate[:3] - truth[:3], world.localisation.position)
-    np.testing.assert_allclose(estimate[4:], truth[4:])
+    x, y, z, heading = POSITION
+    np.testing.assert_allclose(estimate[[x, y, z]] - truth[[x, y, z]], world.localisation.position)
+    yaw_error = estimate[heading] - truth[heading]
+    assert yaw_error == pytest.approx(world.localisation.attitude[2])
+    others = np.setdiff1d(np.arange(len(truth)), POSITION)
+    np.testing.assert_array_equal(estimate[others], truth[others])  # rates: exact
     plain = ChaseWorld(config.model_copy(update={"localisation": LocalisationErrorConfig()}), 5)
     assert plain.localisation is None
     assert np.array_equal(plain.estimated_uav_state(), plain.uav.mpc_state())
     run = run_chase(config, "curvitrack", seed=5)
     assert run.measurements > 0 and not run.failures
+    # the mission keeps the marker: the estimate's errors shift UAV and marker alike
+    assert set(run.mode[len(run.mode) // 2 :]) == {"follow"}
 
 
 def test_bad_localisation_values_name_the_field():

@@ -31,6 +31,7 @@ from pydantic import Field
 from scipy.signal import lfilter
 
 from curvitrack.configbase import Config
+from curvitrack.control.uav_model import POSITION
 from curvitrack.geometry import wrap_to_pi
 from curvitrack.io.poselog import PoseLog
 
@@ -89,8 +90,9 @@ class LocalisationError:
     def estimated_state(self, true_state: ArrayLike) -> NDArray[np.float64]:
         """The UAV's estimate of its (12,) MPC-layout state: position + e_p, heading + delta_z."""
         state = np.array(true_state, dtype=float)
-        state[:3] += self.position
-        state[3] = float(wrap_to_pi(state[3] + self.attitude[2]))
+        x, y, z, heading = POSITION  # the layout interleaves position, velocity, acceleration
+        state[[x, y, z]] += self.position
+        state[heading] = float(wrap_to_pi(state[heading] + self.attitude[2]))
         return state
 
     def seen(
