@@ -133,6 +133,11 @@ def test_constrained_solution_matches_dense_quadprog_oracle_and_osqp(make_mpc, m
     other = osqp_mpc.solve(state, reference)
     assert other.status == "optimal"
     np.testing.assert_allclose(other.inputs[0], result.inputs[0], atol=1e-3)
+    # qpmad (exact active set, like DAQP): the same solution to solver precision.
+    qpmad = make_mpc(constraints=name, solver="qpmad").solve(state, reference)
+    assert qpmad.status == "optimal" and qpmad.max_violation <= 1e-9
+    np.testing.assert_allclose(qpmad.inputs, result.inputs, atol=1e-7)
+    np.testing.assert_allclose(qpmad.inputs[0], oracle[0], atol=1e-4)
 
 
 def test_cost_of_the_solution_is_not_above_feasible_perturbations(mpcs):
@@ -232,14 +237,24 @@ def test_infeasible_initial_state_still_gets_a_relaxed_solution(mpcs):
     )
 
 
-def test_solver_failure_returns_a_finite_braking_command(make_mpc):
-    mpc = make_mpc(constraints="fast", daqp_iter_limit=1)
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"daqp_iter_limit": 1}, "iteration limit"),
+        ({"solver": "qpmad", "qpmad_iter_limit": 1}, "iteration limit"),
+        # A limit no solve can meet: DAQP stops itself, qpmad's solve is rejected after it.
+        ({"solver_time_limit_s": 1e-12}, "time limit"),
+        ({"solver": "qpmad", "solver_time_limit_s": 1e-12}, "time limit"),
+    ],
+)
+def test_solver_failure_returns_a_finite_braking_command(make_mpc, options, message):
+    mpc = make_mpc(constraints="fast", **options)
     state = np.zeros(12)
     state[1], state[4], state[7] = 6.0, -3.0, 1.0
     reference = np.zeros((MP, 12))
     reference[:, 0] = 30.0
     result = mpc.solve(state, reference)
-    assert result.is_fallback and "iteration limit" in result.status
+    assert result.is_fallback and message in result.status
     assert np.all(np.isfinite(result.states)) and np.all(np.isfinite(result.velocity_command))
     speed_now = np.abs(state[[1, 4, 7]])
     assert np.all(np.abs(result.velocity_command) <= speed_now + 1e-12)  # braking, not speeding up
@@ -350,6 +365,7 @@ def landing_scenario(steps=8, landing_from=3):
     ("options", "atol", "steps"),
     [
         ({"solver": "daqp"}, 1e-6, 8),
+        ({"solver": "qpmad"}, 1e-6, 8),
         ({"solver": "osqp", "osqp_eps": 1e-7}, 1e-3, 4),
     ],
 )
@@ -369,16 +385,29 @@ def test_condensed_qp_and_per_axis_split_give_the_same_solution(options, atol, s
         state = ours.states[4]
 
 
-def test_condensed_qp_falls_back_to_the_soft_qp_like_the_split(make_mpc, mpcs):
-    split, condensed = mpcs["fast"], make_mpc(constraints="fast", split_axes=False)
+@pytest.mark.parametrize(
+    "other",
+    [
+        {"split_axes": False},
+        {"solver": "qpmad"},
+        {"solver": "qpmad", "split_axes": False},
+    ],
+)
+def test_condensed_qp_and_qpmad_fall_back_to_the_soft_qp_like_the_split(make_mpc, mpcs, other):
+    split, condensed = mpcs["fast"], make_mpc(constraints="fast", **other)
     split.reset()
     state = np.zeros(12)
     state[1], state[2] = 10.0, 4.0  # above the 8 m/s bound and still accelerating
-    ours, theirs = (
-        split.solve(state, np.zeros((MP, 12))),
-        condensed.solve(state, np.zeros((MP, 12))),
-    )
-    assert ours.status == theirs.status == "relaxed"
+    for _ in range(2):  # the second solve: after the soft QP, the hard QPs work again
+        ours, theirs = (
+            split.solve(state, np.zeros((MP, 12))),
+            condensed.solve(state, np.zeros((MP, 12))),
+        )
+        assert ours.status == theirs.status == "relaxed"
+        np.testing.assert_allclose(theirs.inputs, ours.inputs, atol=1e-6)
+    calm = np.zeros(12)
+    ours, theirs = split.solve(calm, np.zeros((MP, 12))), condensed.solve(calm, np.zeros((MP, 12)))
+    assert ours.status == theirs.status == "optimal"
     np.testing.assert_allclose(theirs.inputs, ours.inputs, atol=1e-6)
 
 
@@ -431,5 +460,7 @@ def test_benchmark_runs_every_solver_on_the_same_problems():
         assert stats[key] >= 0.0
     assert stats["osqp_split_median_ms"] > 0.0 and stats["daqp_condensed_median_ms"] > 0.0
     assert stats["daqp_condensed_max_first_jerk_gap"] < 1e-6
+    assert stats["qpmad_max_first_jerk_gap"] < 1e-6 and stats["qpmad_non_optimal_steps"] == 0
+    assert stats["solve_qp_ratio"] >= 1.0 and stats["qpmad_solve_qp_ratio"] >= 1.0
     # the 20 ms budget is reported by the benchmark, not asserted by a test
     assert stats["budget_ms"] == 20.0 and 0 <= stats["over_budget_steps"] <= 4

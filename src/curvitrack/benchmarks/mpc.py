@@ -1,4 +1,4 @@
-"""``curvitrack bench mpc``: closed-loop solve times of the landing MPC, DAQP next to OSQP.
+"""``curvitrack bench mpc``: closed-loop solve times of the landing MPC: DAQP, qpmad, OSQP.
 
 Scenario: a USV reference that moves like a boat on a figure-8 (a Lissajous 1:2 curve, heading
 along the path, deck heave), followed at a fixed height and then landed on with J2 active. The
@@ -8,14 +8,17 @@ one control period, so every problem is feasible and the violation measures the 
 
 The plant follows the default MPC (DAQP, per-axis split), which records every problem it solves.
 Then four fresh instances solve the same problems, taking turns in blocks of 100 (within a block
-one solver runs alone, as one controller on a vehicle would; solving every step with all four in
+one solver runs alone, as one controller on a vehicle would; solving every step with all of them in
 turn, each found the others' data in the cache; and a slow phase of the shared machine hits all of
-them): DAQP split, OSQP (default settings, warm started) on the condensed QP as one problem and on
-the per-axis split, and DAQP on the condensed QP. They get the same state, reference and deck, and
-the plant's previous solution (the input-change anchor u_{-1} and J2's heights).
+them): DAQP split, qpmad split, OSQP (default settings, warm started) on the condensed QP as one
+problem and on the per-axis split, and DAQP on the condensed QP. They get the same state,
+reference and deck, and the plant's previous solution (the input-change anchor u_{-1} and J2's
+heights).
 Times are whole ``LandingMPC.solve`` calls (validation, QP set-up and solve, rollout); the
 ``*qp_median_ms`` keys are the part inside the QP solver (``MPCResult.qp_time_s``: data update and
-solve), which compares the solvers without the Python work that every solver shares.
+solve), which compares the solvers without the Python work that every solver shares; the
+``*solve_qp_ratio`` keys are the median of the per-step ratio solve / qp time (issue 13's goal:
+at most 2).
 """
 
 from __future__ import annotations
@@ -87,6 +90,7 @@ def deck_motion(config: MPCBenchmarkConfig, t: NDArray[np.float64]):
 #: The solvers compared: name -> (solver, split_axes); the first one drives the plant.
 SOLVERS = {
     "daqp": ("daqp", True),
+    "qpmad": ("qpmad", True),
     "osqp": ("osqp", False),
     "osqp_split": ("osqp", True),
     "daqp_condensed": ("daqp", False),
@@ -169,7 +173,8 @@ def run(config: MPCBenchmarkConfig) -> dict[str, float]:
     The plant's MPC (DAQP split) flies the closed loop and records its problems; then every
     solver, DAQP split included, solves the same problems (:func:`_replay`): the times and the
     first-jerk gaps (to the plant's solutions) come from that replay.
-    Keys without a solver prefix are the plant's MPC; ``osqp_*`` is OSQP on the condensed QP,
+    Keys without a solver prefix are the plant's MPC; ``qpmad_*`` is qpmad per axis,
+    ``osqp_*`` is OSQP on the condensed QP,
     ``osqp_split_*`` OSQP per axis, ``daqp_condensed_*`` DAQP on the condensed QP.
     ``*_max_first_jerk_gap`` is the largest difference of the first jerks to DAQP split [m/s^3].
     ``*over_budget_steps`` counts the solves slower than the vehicle's budget, the default
@@ -192,6 +197,7 @@ def run(config: MPCBenchmarkConfig) -> dict[str, float]:
         return {
             "median_ms": median[name],
             "qp_median_ms": qp_median[name],
+            "solve_qp_ratio": float(np.median(ms[name] / qp_ms[name])),
             "p99_ms": float(np.percentile(ms[name], 99)),
             "max_violation": float(max(r.max_violation for r in rs)),
             "max_first_jerk_gap": float(
@@ -214,6 +220,7 @@ def run(config: MPCBenchmarkConfig) -> dict[str, float]:
         "budget_ms": budget_ms,
         "over_budget_steps": plant_summary["over_budget_steps"],
         "qp_median_ms": qp_median["daqp"],
+        "solve_qp_ratio": plant_summary["solve_qp_ratio"],
     }
     for name in SOLVERS:
         if name != "daqp":
@@ -221,6 +228,8 @@ def run(config: MPCBenchmarkConfig) -> dict[str, float]:
     stats["speedup_median"] = median["osqp"] / median["daqp"]
     stats["speedup_split_median"] = median["osqp_split"] / median["daqp"]
     stats["qp_speedup_median"] = qp_median["osqp"] / qp_median["daqp"]
+    stats["qpmad_speedup_median"] = median["daqp"] / median["qpmad"]
+    stats["qpmad_qp_speedup_median"] = qp_median["daqp"] / qp_median["qpmad"]
     return stats
 
 
@@ -235,7 +244,7 @@ def run(config: MPCBenchmarkConfig) -> dict[str, float]:
 @click.option("--json", "as_json", is_flag=True, help="print the statistics as JSON")
 def mpc(steps: int, as_json: bool) -> None:
     """Landing MPC: closed-loop solve times (figure-8 chase, then landing with J2); DAQP split
-    next to OSQP (condensed and split) and DAQP condensed."""
+    next to qpmad split, OSQP (condensed and split) and DAQP condensed."""
     from curvitrack.configbase import build_config
 
     stats = run(build_config(MPCBenchmarkConfig, {"steps": steps}, source="--steps"))
@@ -248,6 +257,7 @@ def mpc(steps: int, as_json: bool) -> None:
     )
     columns = {
         "": "DAQP split",
+        "qpmad_": "qpmad split",
         "osqp_": "OSQP condensed",
         "osqp_split_": "OSQP split",
         "daqp_condensed_": "DAQP condensed",
@@ -256,6 +266,7 @@ def mpc(steps: int, as_json: bool) -> None:
     for label, key, fmt in (
         ("median [ms]", "median_ms", ".3f"),
         ("  of it in the QP", "qp_median_ms", ".3f"),
+        ("solve / QP (median)", "solve_qp_ratio", ".2f"),
         ("p99 [ms]", "p99_ms", ".3f"),
         ("max violation", "max_violation", ".2e"),
         ("max first-jerk gap", "max_first_jerk_gap", ".2e"),
@@ -275,4 +286,8 @@ def mpc(steps: int, as_json: bool) -> None:
         f"median speed-up of DAQP split over OSQP condensed: {stats['speedup_median']:.1f}x, "
         f"over OSQP split: {stats['speedup_split_median']:.1f}x; "
         f"time inside the QP solvers: {stats['qp_speedup_median']:.1f}x"
+    )
+    click.echo(
+        f"qpmad split against DAQP split: whole solve {stats['qpmad_speedup_median']:.2f}x "
+        f"faster, inside the QP {stats['qpmad_qp_speedup_median']:.2f}x"
     )

@@ -42,6 +42,7 @@ from curvitrack.control.qp_solvers import (
     DaqpBackend,
     OsqpBackend,
     QPBackend,
+    QpmadBackend,
     QPProblem,
 )
 from curvitrack.control.uav_model import (
@@ -487,6 +488,8 @@ class LandingMPC:
         cfg = self.config
         if cfg.solver == "daqp":
             return DaqpBackend(cfg.daqp_primal_tol, cfg.solver_time_limit_s, cfg.daqp_iter_limit)
+        if cfg.solver == "qpmad":
+            return QpmadBackend(cfg.qpmad_tolerance, cfg.solver_time_limit_s, cfg.qpmad_iter_limit)
         return OsqpBackend(cfg.osqp_eps, cfg.solver_time_limit_s)
 
     def _hard_bounds(self, frees: NDArray[np.float64]) -> None:

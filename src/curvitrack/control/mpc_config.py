@@ -102,7 +102,9 @@ class MPCConfig(Config):
         "predicted step (far above the deck, after touchdown): alpha_L f < 0.12 s^2/m^2 against "
         "S's vertical velocity weight 20; saves the z Hessian update. 0: never left out",
     )
-    solver: Literal["daqp", "osqp"] = Field("daqp", description="QP backend")
+    solver: Literal["daqp", "qpmad", "osqp"] = Field(
+        "daqp", description="QP backend (docs/mpc.md: DAQP and qpmad measured side by side)"
+    )
     split_axes: bool = Field(
         True,
         description="solve the four axis QPs (Mc jerks each) separately; False: the condensed "
@@ -113,6 +115,15 @@ class MPCConfig(Config):
     )
     daqp_primal_tol: float = Field(1e-9, gt=0.0, description="DAQP primal feasibility tolerance")
     daqp_iter_limit: int = Field(1000, ge=1, description="DAQP iteration limit per QP solve")
+    qpmad_tolerance: float = Field(
+        1e-12, gt=0.0, description="qpmad feasibility / optimality tolerance (qpmad's default)"
+    )
+    qpmad_iter_limit: int = Field(
+        1000,
+        ge=1,
+        description="qpmad iteration limit per QP solve (bounds its work: qpmad has "
+        "no time limit of its own; a solve past solver_time_limit_s counts as failed)",
+    )
     osqp_eps: float | None = Field(
         None, gt=0.0, description="OSQP eps_abs = eps_rel; None: OSQP defaults"
     )

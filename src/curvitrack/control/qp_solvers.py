@@ -1,4 +1,4 @@
-"""QP backends behind one small interface: DAQP (the fast default) and OSQP (the comparison).
+"""QP backends behind one small interface: DAQP (the default), qpmad and OSQP (the comparison).
 
 Problem form (DAQP's)::
 
@@ -14,6 +14,7 @@ from its per-axis QPs).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -21,6 +22,7 @@ from typing import Protocol
 import daqp
 import numpy as np
 import osqp
+import pyqpmad
 from numpy.typing import NDArray
 from scipy import sparse
 from scipy.linalg import block_diag
@@ -164,6 +166,80 @@ class DaqpBackend:
             iterations=int(info["iterations"]),
             infeasible=exitflag == _DAQP_INFEASIBLE,
         )
+
+
+class QpmadBackend:
+    """qpmad (Goldfarb-Idnani dual active set, via pyqpmad) with a cached factorisation.
+
+    Goldfarb-Idnani starts every solve from the unconstrained minimum, so there is no warm start;
+    instead qpmad factorises H once per Hessian (the first solve after setup or after ``update``
+    brings a new H returns its inverted Cholesky factor in place) and every later solve reuses
+    the factor. qpmad has no time limit of its own: the iteration limit bounds the work, and a
+    solve that took longer than ``time_limit_s`` (wall time around the call) is reported as
+    failed (``"qpmad time limit"``), as DAQP reports a solve past its limit. Infeasible
+    constraints make qpmad raise; that becomes ``infeasible=True``.
+    """
+
+    def __init__(self, tolerance: float, time_limit_s: float, iter_limit: int) -> None:
+        self._time_limit_s = time_limit_s
+        # _factoring: H in the buffer, factorise and leave the factor there; _factored: reuse it.
+        self._factoring, self._factored = pyqpmad.SolverParameters(), pyqpmad.SolverParameters()
+        for params in (self._factoring, self._factored):
+            params.tolerance = tolerance
+            params.max_iter = iter_limit
+        self._factoring.return_inverted_cholesky_factor = True
+        self._factored.hessian_type = pyqpmad.HESSIAN_INVERTED_CHOLESKY_FACTOR
+        self._solver = pyqpmad.Solver()
+
+    def setup(self, problem: QPProblem) -> None:
+        m, n = problem.A.shape
+        self._n = n
+        self._A = np.asfortranarray(problem.A)  # Eigen's column-major layout: no copy per solve
+        self._f = problem.f.copy()
+        self._lower, self._upper = problem.lower.copy(), problem.upper.copy()
+        # Views of the bounds: the first n bound x, the rest the rows of A.
+        self._x_lower, self._x_upper = self._lower[:n], self._upper[:n]
+        self._row_lower, self._row_upper = self._lower[n:], self._upper[n:]
+        self._x = np.zeros(n)
+        self._solver.reserve(n, n, m)
+        self._H = problem.H.copy()
+        self._matrix = np.empty((n, n), order="F")  # H, then its inverted Cholesky factor
+        self._new_hessian()
+
+    def _new_hessian(self) -> None:
+        self._matrix[:] = self._H
+        self._params = self._factoring
+
+    def update(self, f, lower, upper, H=None) -> None:
+        np.copyto(self._f, f)
+        np.copyto(self._lower, lower)
+        np.copyto(self._upper, upper)
+        if H is not None:
+            np.copyto(self._H, H)
+            self._new_hessian()
+
+    def solve(self) -> QPSolution:
+        x = self._x
+        start = time.perf_counter()
+        try:
+            status = self._solver.solve(
+                x, self._matrix, self._f, self._x_lower, self._x_upper,
+                self._A, self._row_lower, self._row_upper, self._params,
+            )  # fmt: skip
+        except RuntimeError as error:  # qpmad raises on inconsistent / infeasible constraints
+            self._new_hessian()  # the buffer may hold H, the factor, or neither: start again
+            text = str(error)
+            infeasible = "nfeasible" in text or "nconsistent" in text
+            return QPSolution(np.zeros(self._n), f"qpmad {text}", 0, infeasible=infeasible)
+        elapsed = time.perf_counter() - start
+        self._params = self._factored
+        iterations = self._solver.get_num_iterations()
+        if status != pyqpmad.OK:
+            text = "iteration limit" if status == pyqpmad.MAXIMAL_NUMBER_OF_ITERATIONS else status
+            return QPSolution(x.copy(), f"qpmad {text}", iterations)
+        if elapsed > self._time_limit_s:
+            return QPSolution(x.copy(), "qpmad time limit", iterations)
+        return QPSolution(x.copy(), OPTIMAL, iterations)
 
 
 class OsqpBackend:
