@@ -213,12 +213,14 @@ class LandingMPC:
         # phi_t = phi' (3, 3 Mp) gives the free responses of all axes as (4, 3) @ phi_t.
         self._phi_t = prediction.phi.reshape(mp * AXIS_ORDER, AXIS_ORDER).T.copy()
         self._gamma = prediction.gamma.reshape(mp * AXIS_ORDER, mc)
+        self._gamma_t = np.ascontiguousarray(self._gamma.T)  # (Mc, 3 Mp): U' Gamma' per axis
         # Position and speed rows (Mp, Mc), contiguous for the per-solve products.
         self._gamma_p = np.ascontiguousarray(prediction.gamma[:, 0, :])
         self._gamma_v = np.ascontiguousarray(prediction.gamma[:, 1, :])
         self._index_maps()
         self._frees = np.empty((N_AXES, mp * AXIS_ORDER))  # per-solve buffers, per-axis layout
         self._residual = np.empty((N_AXES, mp * AXIS_ORDER))
+        self._forced = np.empty((N_AXES, mp * AXIS_ORDER))
         self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
         # |x_m| and |u_k| bounds of every predicted state (Mp, 12) and input (Mc, 4), for
         # _violation (full arrays: cheaper than broadcasting rows).
@@ -274,8 +276,9 @@ class LandingMPC:
         for _, run in itertools.groupby(range(N_AXES), key=lambda axis: tuple(weights[axis])):
             axes = list(run)
             w = np.tile(weights[axes[0]], mp)
-            gradient = np.ascontiguousarray(2.0 * self._gamma.T * w)
-            self._gradients.append((slice(axes[0], axes[-1] + 1), gradient))
+            # Stored transposed, G_a' (3 Mp, Mc): f of all the axes is one (axes, 3 Mp) @ G_a'.
+            gradient_t = np.ascontiguousarray((2.0 * self._gamma.T * w).T)
+            self._gradients.append((slice(axes[0], axes[-1] + 1), gradient_t))
         self._linear = np.empty((N_AXES, mc))
 
     def _hard_constraints(self, prediction: AxisPrediction) -> tuple[int, int, int]:
@@ -565,8 +568,8 @@ class LandingMPC:
         mc = self._mc
         residual, linear = self._residual, self._linear
         np.subtract(frees, reference.take(self._to_axes).reshape(N_AXES, -1), out=residual)
-        for axes, gradient in self._gradients:
-            np.matmul(gradient, residual[axes, :, None], out=linear[axes, :, None])
+        for axes, gradient_t in self._gradients:
+            np.matmul(residual[axes], gradient_t, out=linear[axes])
         linear[:, 0] -= self._two_changes * previous_input
         self._hard_bounds(frees)
         z_changed = self._landing_terms(frees[_Z_AXIS], deck)
@@ -633,8 +636,9 @@ class LandingMPC:
         self, frees: NDArray[np.float64], inputs: NDArray[np.float64]
     ) -> NDArray[np.float64]:
         """Predicted states (Mp, 12) of the jerks ``inputs`` (Mc, 4) from the free responses."""
-        forced = frees + (self._gamma @ inputs).T
-        return forced.take(self._to_states).reshape(self._mp, N_STATES)
+        forced = np.matmul(inputs.T, self._gamma_t, out=self._forced)  # (4, 3 Mp)
+        forced += frees
+        return forced.take(self._to_states).reshape(self._mp, N_STATES)  # a new array
 
     def _violation(self, states: NDArray[np.float64], inputs: NDArray[np.float64]) -> float:
         return max(
