@@ -406,6 +406,35 @@ def test_bad_tick_inputs_are_errors_naming_what_is_wrong():
         mission.step(1.1, uav_state(), None, 2.0)
 
 
+def test_forecast_checks_times_and_takes_heave_only_at_the_pose_times():
+    from curvitrack.prediction.base import PosePrediction
+    from curvitrack.prediction.heave import HeavePrediction
+
+    deck = StraightDeck().forecast(100.0)
+    values = deck.__dict__
+    for bad_t in (np.r_[values["t"][:10], values["t"][10:][::-1]], np.full(100, 100.0)):
+        with pytest.raises(InputError, match="not strictly increasing at index"):
+            DeckForecast(**values | {"t": bad_t})
+    n = len(deck)
+    pose = PosePrediction(
+        deck.t,
+        np.stack((deck.x, deck.y, deck.z, deck.heading), axis=1),
+        np.stack((deck.vx, deck.vy, deck.vz, deck.heading_rate), axis=1),
+        np.zeros((n, 4, 4)),
+    )
+    # The heave times must match as np.allclose(atol=1e-9) does (with its rtol 1e-5).
+    for shift in (0.0, 1e-9, 5e-4, 2e-3, np.nan):
+        heave_t = deck.t + shift
+        heave = HeavePrediction(heave_t, np.full(n, 0.3), np.full(n, 0.1), np.zeros(n))
+        if np.allclose(heave_t, deck.t, atol=1e-9):
+            forecast = DeckForecast.from_prediction(pose, heave)
+            np.testing.assert_array_equal(forecast.z, heave.z)
+            np.testing.assert_array_equal(forecast.x, deck.x)
+        else:
+            with pytest.raises(InputError, match="times differ"):
+                DeckForecast.from_prediction(pose, heave)
+
+
 def test_the_stopping_distance_counts_the_vehicle_response_and_bounds_the_commit_height():
     from curvitrack.control.mission_config import stopping_distance
 

@@ -62,7 +62,7 @@ def test_modes_are_identified_from_a_camera_clock_whose_window_never_spans_exact
     while t < 25.0:
         predictor.update(t, float(deck(t)[0]))
         t += 1.0 / 30.0
-    span = predictor.t - predictor._window[0][0]
+    span = predictor.t - predictor._window()[0][0]
     assert span < predictor.config.window_s
     np.testing.assert_allclose(
         np.sort(predictor.frequencies) / (2 * np.pi), [0.20, 0.33], atol=0.02

@@ -113,8 +113,9 @@ class DeckForecast:
         n = len(values[0])
         if n == 0:
             raise InputError("deck forecast is empty")
-        if n > 1 and not np.all(np.diff(self.t) > 0):
-            bad = int(np.flatnonzero(np.diff(self.t) <= 0)[0]) + 1
+        t = self.t
+        if n > 1 and not (t[1:] > t[:-1]).all():
+            bad = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
             raise InputError(f"deck forecast t is not strictly increasing at index {bad}")
 
     @classmethod
@@ -130,7 +131,10 @@ class DeckForecast:
         if heave is None:
             z, vz = pose.pose[:, 2], pose.velocity[:, 2]
         else:
-            if heave.t.shape != pose.t.shape or not np.allclose(heave.t, pose.t, atol=1e-9):
+            # np.allclose(heave.t, pose.t, atol=1e-9) without its overhead (finite times)
+            if heave.t.shape != pose.t.shape or not (
+                np.abs(heave.t - pose.t) <= 1e-9 + 1e-5 * np.abs(pose.t)
+            ).all():
                 raise InputError("the heave prediction's times differ from the pose prediction's")
             z, vz = heave.z, heave.vz
         return cls(

@@ -51,7 +51,9 @@ class HeavePredictor:
         self.config = config or HeaveConfig()
         self._threshold = gate_threshold(gate_probability, 1)
         self.rejections: Counter[str] = Counter()
-        self._window: deque[tuple[float, float]] = deque()
+        # The window's sample times [s] and heights [m], as floats (cheap to turn into arrays).
+        self._times: deque[float] = deque()
+        self._heights: deque[float] = deque()
         self.frequencies = np.empty(0)  # identified mode frequencies [rad/s]
         self._theta: Array | None = None
         self._P: Array | None = None
@@ -67,7 +69,8 @@ class HeavePredictor:
             return self._reject(NOT_INCREASING)
         c = self.config
         if self.t is not None and t - self.t > c.reinit_gap_s:
-            self._window.clear()
+            self._times.clear()
+            self._heights.clear()
             self._theta = self._P = None
             self.frequencies = np.empty(0)
             self._last_fit = -math.inf
@@ -88,15 +91,23 @@ class HeavePredictor:
                 return self._reject(OUTLIER)
             self._theta, self._P, _ = result
         self.t = t
-        self._window.append((t, z))
-        while self._window[0][0] < t - c.window_s:
-            self._window.popleft()
-        span = t - self._window[0][0]
+        times, heights = self._times, self._heights
+        times.append(t)
+        heights.append(z)
+        while times[0] < t - c.window_s:
+            times.popleft()
+            heights.popleft()
+        span = t - times[0]
         needed = 1.0 / c.min_frequency_hz - 0.5 / c.resample_rate_hz
         if t - self._last_fit >= c.refit_interval_s and span >= needed:
             self._identify()
             self._last_fit = t
         return UpdateResult(True)
+
+    def _window(self) -> tuple[Array, Array]:
+        """The window's sample times [s] and heights [m] as (n,) arrays."""
+        n = len(self._times)
+        return np.fromiter(self._times, float, n), np.fromiter(self._heights, float, n)
 
     def _reject(self, reason: str) -> UpdateResult:
         self.rejections[reason] += 1
@@ -105,7 +116,7 @@ class HeavePredictor:
     def _identify(self) -> None:
         """FFT of the resampled window -> mode frequencies; least-squares coefficients."""
         c = self.config
-        times, values = np.array(self._window).T
+        times, values = self._window()
         grid = np.arange(times[0], times[-1], 1.0 / c.resample_rate_hz)
         samples = np.interp(grid, times, values)
         samples = samples - samples.mean()
@@ -155,7 +166,7 @@ class HeavePredictor:
             raise InputError(f"horizons must be finite and >= 0 s, got {h.tolist()}")
         t = self.t + h
         if self._theta is None:  # not enough data for the modes yet: hold the mean
-            _, values = np.array(self._window).T
+            _, values = self._window()
             std = float(values.std()) if len(values) > 1 else self.config.measurement_std
             n = len(h)
             return HeavePrediction(t, np.full(n, values.mean()), np.zeros(n), np.full(n, std))
