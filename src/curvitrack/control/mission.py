@@ -132,9 +132,10 @@ class DeckForecast:
             z, vz = pose.pose[:, 2], pose.velocity[:, 2]
         else:
             # np.allclose(heave.t, pose.t, atol=1e-9) without its overhead (finite times)
-            if heave.t.shape != pose.t.shape or not (
-                np.abs(heave.t - pose.t) <= 1e-9 + 1e-5 * np.abs(pose.t)
-            ).all():
+            if (
+                heave.t.shape != pose.t.shape
+                or not (np.abs(heave.t - pose.t) <= 1e-9 + 1e-5 * np.abs(pose.t)).all()
+            ):
                 raise InputError("the heave prediction's times differ from the pose prediction's")
             z, vz = heave.z, heave.vz
         return cls(
