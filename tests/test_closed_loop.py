@@ -94,3 +94,23 @@ def test_the_mission_gets_the_uav_response_time_from_its_velocity_gain():
     )
     with pytest.raises(InputError, match="kv_z"):
         vehicle_limits(build_config(ChaseConfig, {"uav": {"controller": {"kv_z": 0.0}}}))
+
+
+def test_bench_sim_times_a_baseline_tree_beside_this_one(capsys):
+    import json
+    from pathlib import Path
+
+    import curvitrack
+    from curvitrack.cli import main
+
+    src = str(Path(curvitrack.__file__).resolve().parents[1])
+    assert main(["bench", "sim", "--duration", "1", "--repeats", "1", "--json"]) == 0
+    alone = json.loads(capsys.readouterr().out)
+    assert alone["real_time_factor"] > 0.0 and alone["cpu_real_time_factor"] > 0.0
+    args = ["bench", "sim", "--duration", "1", "--repeats", "1", "--baseline", src, "--json"]
+    assert main(args) == 0
+    compared = json.loads(capsys.readouterr().out)
+    # The same tree on both sides: the same chases, so the same follow distances.
+    assert compared["same_follow_distances"] == 1.0
+    assert compared["new_median_follow_distance_m"] == alone["median_follow_distance_m"]
+    assert compared["speedup_wall"] > 0.0 and compared["old_cpu_real_time_factor"] > 0.0
