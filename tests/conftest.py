@@ -1,7 +1,7 @@
 """Shared test helpers: machine-speed-independent MPCs, the real-data folder, hypothesis settings.
 
-- :func:`make_mpc` builds landing MPCs with a generous QP time limit: the DAQP iteration limit
-  already bounds the work, and a test checks what a solve returns, never how fast (the 20 ms
+- :func:`make_mpc` builds landing MPCs with a generous QP time limit: the solvers' iteration limits
+  already bound the work, and a test checks what a solve returns, never how fast (the 20 ms
   budget of the default config is measured by ``curvitrack bench mpc``).
 - The real logs live outside the repository, in ``shared/realdata`` beside the clone
   (``<repository>/../shared/realdata``), or wherever ``CURVITRACK_REALDATA`` points. A test marked

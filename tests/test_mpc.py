@@ -132,11 +132,12 @@ def test_constrained_solution_matches_dense_quadprog_oracle_and_osqp(make_mpc, m
     other = osqp_mpc.solve(state, reference)
     assert other.status == "optimal"
     np.testing.assert_allclose(other.inputs[0], result.inputs[0], atol=1e-3)
-    # qpmad (exact active set, like DAQP): the same solution to solver precision.
-    qpmad = make_mpc(constraints=name, solver="qpmad").solve(state, reference)
-    assert qpmad.status == "optimal" and qpmad.max_violation <= 1e-9
-    np.testing.assert_allclose(qpmad.inputs, result.inputs, atol=1e-7)
-    np.testing.assert_allclose(qpmad.inputs[0], oracle[0], atol=1e-4)
+    # The exact active-set solvers (qpmad, the default, and DAQP) agree to solver precision.
+    assert mpc.config.solver == "qpmad"
+    daqp = make_mpc(constraints=name, solver="daqp").solve(state, reference)
+    assert daqp.status == "optimal" and daqp.max_violation <= 1e-9
+    np.testing.assert_allclose(daqp.inputs, result.inputs, atol=1e-7)
+    np.testing.assert_allclose(daqp.inputs[0], oracle[0], atol=1e-4)
 
 
 def test_cost_of_the_solution_is_not_above_feasible_perturbations(mpcs):
@@ -239,10 +240,10 @@ def test_infeasible_initial_state_still_gets_a_relaxed_solution(mpcs):
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"daqp_iter_limit": 1}, "iteration limit"),
+        ({"solver": "daqp", "daqp_iter_limit": 1}, "iteration limit"),
         ({"solver": "qpmad", "qpmad_iter_limit": 1}, "iteration limit"),
         # A limit no solve can meet: DAQP stops itself, qpmad's solve is rejected after it.
-        ({"solver_time_limit_s": 1e-12}, "time limit"),
+        ({"solver": "daqp", "solver_time_limit_s": 1e-12}, "time limit"),
         ({"solver": "qpmad", "solver_time_limit_s": 1e-12}, "time limit"),
     ],
 )
@@ -322,6 +323,7 @@ def test_test_mpcs_get_a_generous_time_limit_and_keep_the_iteration_limit(make_m
     mpc = make_mpc(constraints="fast")
     assert mpc.config.solver_time_limit_s >= 1.0 > MPCConfig().solver_time_limit_s
     assert mpc.config.daqp_iter_limit == MPCConfig().daqp_iter_limit
+    assert mpc.config.qpmad_iter_limit == MPCConfig().qpmad_iter_limit
     assert make_mpc(solver_time_limit_s=0.5).config.solver_time_limit_s == 0.5
 
 
@@ -376,11 +378,11 @@ def test_condensed_qp_and_per_axis_split_give_the_same_solution(options, atol, s
     "other",
     [
         {"split_axes": False},
-        {"solver": "qpmad"},
-        {"solver": "qpmad", "split_axes": False},
+        {"solver": "daqp"},
+        {"solver": "daqp", "split_axes": False},
     ],
 )
-def test_condensed_qp_and_qpmad_fall_back_to_the_soft_qp_like_the_split(make_mpc, mpcs, other):
+def test_condensed_qp_and_daqp_fall_back_to_the_soft_qp_like_the_split(make_mpc, mpcs, other):
     split, condensed = mpcs["fast"], make_mpc(constraints="fast", **other)
     split.reset()
     state = np.zeros(12)

@@ -6,7 +6,7 @@ reference is built from the true future deck motion (a perfect predictor: this m
 controller, not the predictor). The plant is the MPC's own model driven by the planned jerks for
 one control period, so every problem is feasible and the violation measures the solver's accuracy.
 
-The plant follows the default MPC (DAQP, per-axis split), which records every problem it solves.
+The plant follows DAQP per axis (the default before qpmad), which records every problem it solves.
 Then four fresh instances solve the same problems, taking turns in blocks of 100 (within a block
 one solver runs alone, as one controller on a vehicle would; solving every step with all of them in
 turn, each found the others' data in the cache; and a slow phase of the shared machine hits all of

@@ -1,4 +1,4 @@
-"""The landing MPC: condensed per-axis QPs with the sigmoid landing term, soft state bounds, DAQP.
+"""The landing MPC: condensed per-axis QPs with the sigmoid landing term, soft state bounds, qpmad.
 
 Problem (paper eq. 8-10), for the state x_0 (12,) and the reference rows r_1 .. r_Mp (row m-1 of
 ``reference`` is the desired state at t_0 + m dt_p)::

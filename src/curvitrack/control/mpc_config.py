@@ -103,7 +103,8 @@ class MPCConfig(Config):
         "S's vertical velocity weight 20; saves the z Hessian update. 0: never left out",
     )
     solver: Literal["daqp", "qpmad", "osqp"] = Field(
-        "daqp", description="QP backend (docs/mpc.md: DAQP and qpmad measured side by side)"
+        "qpmad",
+        description="QP backend: qpmad (the fastest measured, exact), DAQP, or OSQP (docs/mpc.md)",
     )
     split_axes: bool = Field(
         True,
