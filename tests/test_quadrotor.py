@@ -335,6 +335,15 @@ def test_update_from_state_snapshot_matches_fast_path():
     assert np.allclose(state[[0, 3, 6]], s.position)
     assert np.allclose(state[[1, 4, 7]], s.velocity)
     assert state[9] == pytest.approx(s.heading) and state[10] == pytest.approx(s.heading_rate)
+    # mpc_state reads the plant's floats; the snapshot's arrays hold the same numbers.
+    from_snapshot = np.column_stack(
+        (
+            [*s.position, s.heading],
+            [*s.velocity, s.heading_rate],
+            [*s.acceleration, s.heading_acceleration],
+        )
+    ).ravel()
+    np.testing.assert_array_equal(state, from_snapshot)
 
 
 # -- rangefinder ------------------------------------------------------------------------------

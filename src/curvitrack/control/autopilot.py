@@ -177,7 +177,7 @@ class Autopilot:
             status, solve_time = f"fallback: not solved ({error})", 0.0
             velocity, rate = np.full(3, math.nan), math.nan
         braking = status.startswith("fallback") or not (
-            np.all(np.isfinite(velocity)) and math.isfinite(rate)
+            np.isfinite(velocity).all() and math.isfinite(rate)
         )
         if braking:
             self._fail(t, "mpc", status)

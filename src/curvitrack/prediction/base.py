@@ -277,7 +277,7 @@ class Predictor(ABC):
         """Predicted poses at absolute ``times`` [s], none before the latest measurement."""
         self._require_initialised()
         t = np.atleast_1d(np.asarray(times, dtype=float))
-        if np.any(t < self.t):
+        if (t < self.t).any():
             bad = float(t[np.flatnonzero(t < self.t)[0]])
             raise InputError(
                 f"asked for a prediction at t = {bad} s, before the filter time {self.t} s"

@@ -162,7 +162,7 @@ class HeavePredictor:
         if self.t is None:
             raise InputError("the heave predictor has no samples yet")
         h = np.atleast_1d(np.asarray(horizons, dtype=float))
-        if not np.all(np.isfinite(h)) or np.any(h < 0):
+        if not np.isfinite(h).all() or (h < 0).any():
             raise InputError(f"horizons must be finite and >= 0 s, got {h.tolist()}")
         t = self.t + h
         if self._theta is None:  # not enough data for the modes yet: hold the mean

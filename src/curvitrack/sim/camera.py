@@ -27,7 +27,7 @@ from curvitrack.sim.trajectory import VesselTrajectory
 
 def _finite(name: str, values: ArrayLike) -> NDArray[np.float64]:
     array = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         bad = np.argwhere(~np.isfinite(array))[0]
         raise InputError(f"{name} is not finite at index {tuple(int(i) for i in bad)}")
     return array

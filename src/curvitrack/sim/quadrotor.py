@@ -154,6 +154,7 @@ class Quadrotor:
     def state(self) -> QuadrotorState:
         """A snapshot of the current state as numpy arrays."""
         rotation = np.array(self._rotation).reshape(3, 3)
+        heading = self.flat_kinematics()[3]
         return QuadrotorState(
             time=self.time,
             position=np.array(self._position),
@@ -163,9 +164,25 @@ class Quadrotor:
             quaternion=np.array(self._quaternion),
             body_rates=np.array(self._rates),
             motor_thrusts=np.array(self._motors),
-            heading=math.atan2(self._rotation[3], self._rotation[0]),
+            heading=heading,
             heading_rate=self._heading_rate,
             heading_acceleration=self._heading_acceleration,
+        )
+
+    def flat_kinematics(
+        self,
+    ) -> tuple[list[float], list[float], list[float], float, float, float]:
+        """(position, velocity, acceleration, heading, heading rate, heading acceleration) as
+        floats: the MPC's state without building :attr:`state`'s arrays. The lists are the
+        plant's own; do not modify them."""
+        rot = self._rotation
+        return (
+            self._position,
+            self._velocity,
+            self._acceleration,
+            math.atan2(rot[3], rot[0]),
+            self._heading_rate,
+            self._heading_acceleration,
         )
 
     def flat_state(self) -> tuple[list[float], list[float], tuple[float, ...], list[float], float]:

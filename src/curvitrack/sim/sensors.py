@@ -116,7 +116,7 @@ def sensor_rng(seed: int, name: str) -> np.random.Generator:
 
 def _times(name: str, t: ArrayLike) -> NDArray[np.float64]:
     times = np.atleast_1d(np.asarray(t, dtype=float))
-    if times.ndim != 1 or not np.all(np.isfinite(times)):
+    if times.ndim != 1 or not np.isfinite(times).all():
         raise InputError(f"{name} measurement times must be a finite 1-D array")
     if len(times) > 1 and not np.all(np.diff(times) > 0):
         raise InputError(f"{name} measurement times must strictly increase")

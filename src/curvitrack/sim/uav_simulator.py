@@ -91,9 +91,11 @@ class UAVSimulator:
     def mpc_state(self) -> NDArray[np.float64]:
         """The MPC's state estimate (12,), layout :class:`~curvitrack.control.uav_model.UavState`
         (world ENU, SI), from the true plant state."""
-        s = self.quadrotor.state
+        position, velocity, acceleration, heading, rate, rate_change = (
+            self.quadrotor.flat_kinematics()
+        )
         state = np.empty(N_STATES)
-        state[POSITION] = (*s.position, s.heading)
-        state[VELOCITY] = (*s.velocity, s.heading_rate)
-        state[ACCELERATION] = (*s.acceleration, s.heading_acceleration)
+        state[POSITION] = (*position, heading)
+        state[VELOCITY] = (*velocity, rate)
+        state[ACCELERATION] = (*acceleration, rate_change)
         return state
