@@ -114,3 +114,22 @@ def test_bench_sim_times_a_baseline_tree_beside_this_one(capsys):
     assert compared["same_follow_distances"] == 1.0
     assert compared["new_median_follow_distance_m"] == alone["median_follow_distance_m"]
     assert compared["speedup_wall"] > 0.0 and compared["old_cpu_real_time_factor"] > 0.0
+
+
+def test_the_qpmad_and_daqp_backends_fly_the_same_chase():
+    mpc = ChaseConfig().mpc.model_dump()
+    runs = [
+        run_chase(
+            build_config(
+                ChaseConfig,
+                {"scenario": "triangle", "duration": 4.0, "mpc": mpc | {"solver": solver}},
+                "options",
+            ),
+            "curvitrack",
+            3,
+        )
+        for solver in ("qpmad", "daqp")
+    ]
+    assert runs[0].failures == runs[1].failures == []
+    np.testing.assert_allclose(runs[0].uav, runs[1].uav, atol=1e-8)
+    assert runs[0].measurements == runs[1].measurements > 0

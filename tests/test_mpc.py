@@ -140,6 +140,26 @@ def test_constrained_solution_matches_dense_quadprog_oracle_and_osqp(make_mpc, m
     np.testing.assert_allclose(daqp.inputs[0], oracle[0], atol=1e-4)
 
 
+@pytest.mark.parametrize("solver", ["qpmad", "daqp"])
+def test_solving_the_same_problem_again_gives_the_same_solution(make_mpc, solver):
+    # The heading axis is at rest on its reference: its QP ends at the unconstrained minimum (a
+    # solve after which qpmad's in-place factor is not the inverted one: it must not be reused).
+    state, reference = random_problem(np.random.default_rng(5), MRS_CONSTRAINT_SETS["fast"])
+    state[9:], reference[:, 9:] = 0.0, 0.0
+    previous = np.random.default_rng(6).uniform(-1.0, 1.0, (MC, 4))
+    mpc = make_mpc(constraints="fast", solver=solver)
+    results = []
+    for _ in range(3):
+        mpc.set_previous_solution(previous)
+        results.append(mpc.solve(state, reference))
+    fresh = make_mpc(constraints="fast", solver=solver)
+    fresh.set_previous_solution(previous)
+    expected = fresh.solve(state, reference)
+    for result in results:
+        assert result.status == expected.status == "optimal"
+        np.testing.assert_allclose(result.inputs, expected.inputs, atol=1e-9)
+
+
 def test_cost_of_the_solution_is_not_above_feasible_perturbations(mpcs):
     name = "fast"
     mpc = mpcs[name]

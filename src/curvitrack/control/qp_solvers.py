@@ -26,6 +26,7 @@ import pyqpmad
 from numpy.typing import NDArray
 from scipy import sparse
 from scipy.linalg import block_diag
+from scipy.linalg.lapack import dpotrf, dtrtri
 
 #: Status of a successful solve; anything else says why the solve failed.
 OPTIMAL = "optimal"
@@ -172,23 +173,22 @@ class QpmadBackend:
     """qpmad (Goldfarb-Idnani dual active set, via pyqpmad) with a cached factorisation.
 
     Goldfarb-Idnani starts every solve from the unconstrained minimum, so there is no warm start;
-    instead qpmad factorises H once per Hessian (the first solve after setup or after ``update``
-    brings a new H returns its inverted Cholesky factor in place) and every later solve reuses
-    the factor. qpmad has no time limit of its own: the iteration limit bounds the work, and a
-    solve that took longer than ``time_limit_s`` (wall time around the call) is reported as
-    failed (``"qpmad time limit"``), as DAQP reports a solve past its limit. Infeasible
-    constraints make qpmad raise; that becomes ``infeasible=True``.
+    instead qpmad takes the Hessian as its inverted Cholesky factor ``J = L^-T`` (``H = L L'``),
+    computed here once per Hessian (at setup and when ``update`` brings a new H: LAPACK potrf of
+    ``H = U'U`` and trtri, ``J = U^-1``) and reused by every solve. (qpmad can return the factor
+    in place after a solve, but not after a solve that ends at the unconstrained minimum: the
+    next solves then used a wrong factor.) qpmad has no time limit of its own: the iteration
+    limit bounds the work, and a solve that took longer than ``time_limit_s`` (wall time around
+    the call) is reported as failed (``"qpmad time limit"``), as DAQP reports a solve past its
+    limit. Infeasible constraints make qpmad raise; that becomes ``infeasible=True``.
     """
 
     def __init__(self, tolerance: float, time_limit_s: float, iter_limit: int) -> None:
         self._time_limit_s = time_limit_s
-        # _factoring: H in the buffer, factorise and leave the factor there; _factored: reuse it.
-        self._factoring, self._factored = pyqpmad.SolverParameters(), pyqpmad.SolverParameters()
-        for params in (self._factoring, self._factored):
-            params.tolerance = tolerance
-            params.max_iter = iter_limit
-        self._factoring.return_inverted_cholesky_factor = True
-        self._factored.hessian_type = pyqpmad.HESSIAN_INVERTED_CHOLESKY_FACTOR
+        self._params = pyqpmad.SolverParameters()
+        self._params.tolerance = tolerance
+        self._params.max_iter = iter_limit
+        self._params.hessian_type = pyqpmad.HESSIAN_INVERTED_CHOLESKY_FACTOR
         self._solver = pyqpmad.Solver()
 
     def setup(self, problem: QPProblem) -> None:
@@ -202,37 +202,37 @@ class QpmadBackend:
         self._row_lower, self._row_upper = self._lower[n:], self._upper[n:]
         self._x = np.zeros(n)
         self._solver.reserve(n, n, m)
-        self._H = problem.H.copy()
-        self._matrix = np.empty((n, n), order="F")  # H, then its inverted Cholesky factor
-        self._new_hessian()
+        self._factor(problem.H)
 
-    def _new_hessian(self) -> None:
-        self._matrix[:] = self._H
-        self._params = self._factoring
+    def _factor(self, H: NDArray[np.float64]) -> None:
+        """``J = U^-1`` for ``H = U'U`` (U upper triangular), column-major, as qpmad takes it."""
+        upper, info = dpotrf(H, lower=0, clean=1)
+        if info == 0:
+            inverse, info = dtrtri(upper, lower=0)
+        if info != 0:
+            raise ValueError(f"the QP Hessian is not positive definite (LAPACK info {info})")
+        self._inverted_factor = np.asfortranarray(inverse)
 
     def update(self, f, lower, upper, H=None) -> None:
         np.copyto(self._f, f)
         np.copyto(self._lower, lower)
         np.copyto(self._upper, upper)
         if H is not None:
-            np.copyto(self._H, H)
-            self._new_hessian()
+            self._factor(H)
 
     def solve(self) -> QPSolution:
         x = self._x
         start = time.perf_counter()
         try:
             status = self._solver.solve(
-                x, self._matrix, self._f, self._x_lower, self._x_upper,
+                x, self._inverted_factor, self._f, self._x_lower, self._x_upper,
                 self._A, self._row_lower, self._row_upper, self._params,
             )  # fmt: skip
         except RuntimeError as error:  # qpmad raises on inconsistent / infeasible constraints
-            self._new_hessian()  # the buffer may hold H, the factor, or neither: start again
             text = str(error)
             infeasible = "nfeasible" in text or "nconsistent" in text
             return QPSolution(np.zeros(self._n), f"qpmad {text}", 0, infeasible=infeasible)
         elapsed = time.perf_counter() - start
-        self._params = self._factored
         iterations = self._solver.get_num_iterations()
         if status != pyqpmad.OK:
             text = "iteration limit" if status == pyqpmad.MAXIMAL_NUMBER_OF_ITERATIONS else status
