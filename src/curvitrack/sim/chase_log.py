@@ -86,7 +86,7 @@ class ChaseLog:
 
     def __init__(self) -> None:
         self._t: list[float] = []
-        self._uav: list[NDArray[np.float64]] = []
+        self._uav: list[tuple[float, float, float]] = []
         self._deck: list[tuple[float, float, float]] = []
         self._mode: list[str] = []
         self._rate: list[float] = []
@@ -97,7 +97,7 @@ class ChaseLog:
         """One row at the world's time: positions, the vessel's yaw rate and the command's log."""
         vs = world.vessel.state
         self._t.append(world.t)
-        self._uav.append(world.uav_state.position)
+        self._uav.append(tuple(world.uav.quadrotor.flat_state()[0]))  # no state snapshot
         self._deck.append((vs.x, vs.y, world.deck.z))
         self._mode.append(command.mode.value)
         self._rate.append(vs.yaw_rate)
