@@ -178,9 +178,11 @@ class QpmadBackend:
     ``H = U'U`` and trtri, ``J = U^-1``) and reused by every solve. (qpmad can return the factor
     in place after a solve, but not after a solve that ends at the unconstrained minimum: the
     next solves then used a wrong factor.) qpmad has no time limit of its own: the iteration
-    limit bounds the work, and a solve that took longer than ``time_limit_s`` (wall time around
-    the call) is reported as failed (``"qpmad time limit"``), as DAQP reports a solve past its
-    limit. Infeasible constraints make qpmad raise; that becomes ``infeasible=True``.
+    limit bounds the work, and a solve that took longer than ``time_limit_s`` is reported as
+    failed (``"qpmad time limit"``), as DAQP reports a solve past its limit. The time is the
+    calling thread's CPU time around the call (qpmad runs in it): on the vehicle's own core that
+    is the wall time, and on a shared machine a preemption does not count as a slow solve.
+    Infeasible constraints make qpmad raise; that becomes ``infeasible=True``.
     """
 
     def __init__(self, tolerance: float, time_limit_s: float, iter_limit: int) -> None:
@@ -222,7 +224,7 @@ class QpmadBackend:
 
     def solve(self) -> QPSolution:
         x = self._x
-        start = time.perf_counter()
+        start = time.thread_time()
         try:
             status = self._solver.solve(
                 x, self._inverted_factor, self._f, self._x_lower, self._x_upper,
@@ -232,7 +234,7 @@ class QpmadBackend:
             text = str(error)
             infeasible = "nfeasible" in text or "nconsistent" in text
             return QPSolution(np.zeros(self._n), f"qpmad {text}", 0, infeasible=infeasible)
-        elapsed = time.perf_counter() - start
+        elapsed = time.thread_time() - start
         iterations = self._solver.get_num_iterations()
         if status != pyqpmad.OK:
             text = "iteration limit" if status == pyqpmad.MAXIMAL_NUMBER_OF_ITERATIONS else status
