@@ -132,6 +132,32 @@ def test_constrained_solution_matches_dense_quadprog_oracle_and_osqp(make_mpc, m
     other = osqp_mpc.solve(state, reference)
     assert other.status == "optimal"
     np.testing.assert_allclose(other.inputs[0], result.inputs[0], atol=1e-3)
+    # The exact active-set solvers (qpmad, the default, and DAQP) agree to solver precision.
+    assert mpc.config.solver == "qpmad"
+    daqp = make_mpc(constraints=name, solver="daqp").solve(state, reference)
+    assert daqp.status == "optimal" and daqp.max_violation <= 1e-9
+    np.testing.assert_allclose(daqp.inputs, result.inputs, atol=1e-7)
+    np.testing.assert_allclose(daqp.inputs[0], oracle[0], atol=1e-4)
+
+
+@pytest.mark.parametrize("solver", ["qpmad", "daqp"])
+def test_solving_the_same_problem_again_gives_the_same_solution(make_mpc, solver):
+    # The heading axis is at rest on its reference: its QP ends at the unconstrained minimum (a
+    # solve after which qpmad's in-place factor is not the inverted one: it must not be reused).
+    state, reference = random_problem(np.random.default_rng(5), MRS_CONSTRAINT_SETS["fast"])
+    state[9:], reference[:, 9:] = 0.0, 0.0
+    previous = np.random.default_rng(6).uniform(-1.0, 1.0, (MC, 4))
+    mpc = make_mpc(constraints="fast", solver=solver)
+    results = []
+    for _ in range(3):
+        mpc.set_previous_solution(previous)
+        results.append(mpc.solve(state, reference))
+    fresh = make_mpc(constraints="fast", solver=solver)
+    fresh.set_previous_solution(previous)
+    expected = fresh.solve(state, reference)
+    for result in results:
+        assert result.status == expected.status == "optimal"
+        np.testing.assert_allclose(result.inputs, expected.inputs, atol=1e-9)
 
 
 def test_cost_of_the_solution_is_not_above_feasible_perturbations(mpcs):
@@ -231,14 +257,24 @@ def test_infeasible_initial_state_still_gets_a_relaxed_solution(mpcs):
     )
 
 
-def test_solver_failure_returns_a_finite_braking_command(make_mpc):
-    mpc = make_mpc(constraints="fast", daqp_iter_limit=1)
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"solver": "daqp", "daqp_iter_limit": 1}, "iteration limit"),
+        ({"solver": "qpmad", "qpmad_iter_limit": 1}, "iteration limit"),
+        # A limit no solve can meet: DAQP stops itself, qpmad's solve is rejected after it.
+        ({"solver": "daqp", "solver_time_limit_s": 1e-12}, "time limit"),
+        ({"solver": "qpmad", "solver_time_limit_s": 1e-12}, "time limit"),
+    ],
+)
+def test_solver_failure_returns_a_finite_braking_command(make_mpc, options, message):
+    mpc = make_mpc(constraints="fast", **options)
     state = np.zeros(12)
     state[1], state[4], state[7] = 6.0, -3.0, 1.0
     reference = np.zeros((MP, 12))
     reference[:, 0] = 30.0
     result = mpc.solve(state, reference)
-    assert result.is_fallback and "iteration limit" in result.status
+    assert result.is_fallback and message in result.status
     assert np.all(np.isfinite(result.states)) and np.all(np.isfinite(result.velocity_command))
     speed_now = np.abs(state[[1, 4, 7]])
     assert np.all(np.abs(result.velocity_command) <= speed_now + 1e-12)  # braking, not speeding up
@@ -307,6 +343,7 @@ def test_test_mpcs_get_a_generous_time_limit_and_keep_the_iteration_limit(make_m
     mpc = make_mpc(constraints="fast")
     assert mpc.config.solver_time_limit_s >= 1.0 > MPCConfig().solver_time_limit_s
     assert mpc.config.daqp_iter_limit == MPCConfig().daqp_iter_limit
+    assert mpc.config.qpmad_iter_limit == MPCConfig().qpmad_iter_limit
     assert make_mpc(solver_time_limit_s=0.5).config.solver_time_limit_s == 0.5
 
 
@@ -337,6 +374,7 @@ def landing_scenario(steps=8, landing_from=3):
     ("options", "atol", "steps"),
     [
         ({"solver": "daqp"}, 1e-6, 8),
+        ({"solver": "qpmad"}, 1e-6, 8),
         ({"solver": "osqp", "osqp_eps": 1e-7}, 1e-3, 4),
     ],
 )
@@ -356,16 +394,29 @@ def test_condensed_qp_and_per_axis_split_give_the_same_solution(options, atol, s
         state = ours.states[4]
 
 
-def test_condensed_qp_falls_back_to_the_soft_qp_like_the_split(make_mpc, mpcs):
-    split, condensed = mpcs["fast"], make_mpc(constraints="fast", split_axes=False)
+@pytest.mark.parametrize(
+    "other",
+    [
+        {"split_axes": False},
+        {"solver": "daqp"},
+        {"solver": "daqp", "split_axes": False},
+    ],
+)
+def test_condensed_qp_and_daqp_fall_back_to_the_soft_qp_like_the_split(make_mpc, mpcs, other):
+    split, condensed = mpcs["fast"], make_mpc(constraints="fast", **other)
     split.reset()
     state = np.zeros(12)
     state[1], state[2] = 10.0, 4.0  # above the 8 m/s bound and still accelerating
-    ours, theirs = (
-        split.solve(state, np.zeros((MP, 12))),
-        condensed.solve(state, np.zeros((MP, 12))),
-    )
-    assert ours.status == theirs.status == "relaxed"
+    for _ in range(2):  # the second solve: after the soft QP, the hard QPs work again
+        ours, theirs = (
+            split.solve(state, np.zeros((MP, 12))),
+            condensed.solve(state, np.zeros((MP, 12))),
+        )
+        assert ours.status == theirs.status == "relaxed"
+        np.testing.assert_allclose(theirs.inputs, ours.inputs, atol=1e-6)
+    calm = np.zeros(12)
+    ours, theirs = split.solve(calm, np.zeros((MP, 12))), condensed.solve(calm, np.zeros((MP, 12)))
+    assert ours.status == theirs.status == "optimal"
     np.testing.assert_allclose(theirs.inputs, ours.inputs, atol=1e-6)
 
 
@@ -418,5 +469,7 @@ def test_benchmark_runs_every_solver_on_the_same_problems():
         assert stats[key] >= 0.0
     assert stats["osqp_split_median_ms"] > 0.0 and stats["daqp_condensed_median_ms"] > 0.0
     assert stats["daqp_condensed_max_first_jerk_gap"] < 1e-6
+    assert stats["qpmad_max_first_jerk_gap"] < 1e-6 and stats["qpmad_non_optimal_steps"] == 0
+    assert stats["solve_qp_ratio"] >= 1.0 and stats["qpmad_solve_qp_ratio"] >= 1.0
     # the 20 ms budget is reported by the benchmark, not asserted by a test
     assert stats["budget_ms"] == 20.0 and 0 <= stats["over_budget_steps"] <= 4

@@ -1,4 +1,4 @@
-"""QP backends behind one small interface: DAQP (the fast default) and OSQP (the comparison).
+"""QP backends behind one small interface: DAQP (the default), qpmad and OSQP (the comparison).
 
 Problem form (DAQP's)::
 
@@ -14,6 +14,7 @@ from its per-axis QPs).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -21,9 +22,11 @@ from typing import Protocol
 import daqp
 import numpy as np
 import osqp
+import pyqpmad
 from numpy.typing import NDArray
 from scipy import sparse
 from scipy.linalg import block_diag
+from scipy.linalg.lapack import dpotrf, dtrtri
 
 #: Status of a successful solve; anything else says why the solve failed.
 OPTIMAL = "optimal"
@@ -164,6 +167,81 @@ class DaqpBackend:
             iterations=int(info["iterations"]),
             infeasible=exitflag == _DAQP_INFEASIBLE,
         )
+
+
+class QpmadBackend:
+    """qpmad (Goldfarb-Idnani dual active set, via pyqpmad) with a cached factorisation.
+
+    Goldfarb-Idnani starts every solve from the unconstrained minimum, so there is no warm start;
+    instead qpmad takes the Hessian as its inverted Cholesky factor ``J = L^-T`` (``H = L L'``),
+    computed here once per Hessian (at setup and when ``update`` brings a new H: LAPACK potrf of
+    ``H = U'U`` and trtri, ``J = U^-1``) and reused by every solve. (qpmad can return the factor
+    in place after a solve, but not after a solve that ends at the unconstrained minimum: the
+    next solves then used a wrong factor.) qpmad has no time limit of its own: the iteration
+    limit bounds the work, and a solve that took longer than ``time_limit_s`` is reported as
+    failed (``"qpmad time limit"``), as DAQP reports a solve past its limit. The time is the
+    calling thread's CPU time around the call (qpmad runs in it): on the vehicle's own core that
+    is the wall time, and on a shared machine a preemption does not count as a slow solve.
+    Infeasible constraints make qpmad raise; that becomes ``infeasible=True``.
+    """
+
+    def __init__(self, tolerance: float, time_limit_s: float, iter_limit: int) -> None:
+        self._time_limit_s = time_limit_s
+        self._params = pyqpmad.SolverParameters()
+        self._params.tolerance = tolerance
+        self._params.max_iter = iter_limit
+        self._params.hessian_type = pyqpmad.HESSIAN_INVERTED_CHOLESKY_FACTOR
+        self._solver = pyqpmad.Solver()
+
+    def setup(self, problem: QPProblem) -> None:
+        m, n = problem.A.shape
+        self._n = n
+        self._A = np.asfortranarray(problem.A)  # Eigen's column-major layout: no copy per solve
+        self._f = problem.f.copy()
+        self._lower, self._upper = problem.lower.copy(), problem.upper.copy()
+        # Views of the bounds: the first n bound x, the rest the rows of A.
+        self._x_lower, self._x_upper = self._lower[:n], self._upper[:n]
+        self._row_lower, self._row_upper = self._lower[n:], self._upper[n:]
+        self._x = np.zeros(n)
+        self._solver.reserve(n, n, m)
+        self._factor(problem.H)
+
+    def _factor(self, H: NDArray[np.float64]) -> None:
+        """``J = U^-1`` for ``H = U'U`` (U upper triangular), column-major, as qpmad takes it."""
+        upper, info = dpotrf(H, lower=0, clean=1)
+        if info == 0:
+            inverse, info = dtrtri(upper, lower=0)
+        if info != 0:
+            raise ValueError(f"the QP Hessian is not positive definite (LAPACK info {info})")
+        self._inverted_factor = np.asfortranarray(inverse)
+
+    def update(self, f, lower, upper, H=None) -> None:
+        np.copyto(self._f, f)
+        np.copyto(self._lower, lower)
+        np.copyto(self._upper, upper)
+        if H is not None:
+            self._factor(H)
+
+    def solve(self) -> QPSolution:
+        x = self._x
+        start = time.thread_time()
+        try:
+            status = self._solver.solve(
+                x, self._inverted_factor, self._f, self._x_lower, self._x_upper,
+                self._A, self._row_lower, self._row_upper, self._params,
+            )  # fmt: skip
+        except RuntimeError as error:  # qpmad raises on inconsistent / infeasible constraints
+            text = str(error)
+            infeasible = "nfeasible" in text or "nconsistent" in text
+            return QPSolution(np.zeros(self._n), f"qpmad {text}", 0, infeasible=infeasible)
+        elapsed = time.thread_time() - start
+        iterations = self._solver.get_num_iterations()
+        if status != pyqpmad.OK:
+            text = "iteration limit" if status == pyqpmad.MAXIMAL_NUMBER_OF_ITERATIONS else status
+            return QPSolution(x.copy(), f"qpmad {text}", iterations)
+        if elapsed > self._time_limit_s:
+            return QPSolution(x.copy(), "qpmad time limit", iterations)
+        return QPSolution(x.copy(), OPTIMAL, iterations)
 
 
 class OsqpBackend:
