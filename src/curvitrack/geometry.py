@@ -77,3 +77,23 @@ def euler_zyx_from_rotation(rotation: NDArray[np.float64]) -> tuple[float, float
     roll = math.atan2(float(rotation[2, 1]), float(rotation[2, 2]))
     yaw = math.atan2(float(rotation[1, 0]), float(rotation[0, 0]))
     return roll, pitch, float(wrap_to_pi(yaw))
+
+
+def quaternion_from_euler_zyx(roll: float, pitch: float, yaw: float) -> tuple[float, ...]:
+    """Unit quaternion ``(x, y, z, w)`` (ROS order) of :func:`rotation_zyx` (roll, pitch, yaw
+    [rad])."""
+    cr, sr = math.cos(roll / 2.0), math.sin(roll / 2.0)
+    cp, sp = math.cos(pitch / 2.0), math.sin(pitch / 2.0)
+    cy, sy = math.cos(yaw / 2.0), math.sin(yaw / 2.0)
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
+
+
+def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
+    """The ZYX yaw [rad, CCW from +x, in [-pi, pi)] of a quaternion ``(x, y, z, w)`` (need not be
+    normalised; the heading of a pose message)."""
+    return float(wrap_to_pi(math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)))

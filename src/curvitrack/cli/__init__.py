@@ -22,6 +22,7 @@ COMMANDS: dict[str, str] = {
     "plot": "curvitrack.cli.plot:plot",
     "import-nmea": "curvitrack.cli.import_nmea:import_nmea",
     "import-log": "curvitrack.cli.import_log:import_log",
+    "import-bag": "curvitrack.cli.import_bag:import_bag",
     "bench": "curvitrack.cli.bench:bench",
     "predict": "curvitrack.cli.predict:predict",
     "evaluate": "curvitrack.cli.evaluate:evaluate",

@@ -48,6 +48,13 @@ def _names(text: str) -> list[str]:
     help="Write into a folder that is not empty: replaces a previous run's files and removes "
     "its sensor logs that this run does not write; other files are kept.",
 )
+@click.option(
+    "--bag",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write the run as a ROS 1 bag (NAME.bag) or a ROS 2 MCAP file (NAME.mcap): "
+    "/truth, /apriltag/deck_pose, /uvdar/deck_pose, /gnss/position (docs/ros.md).",
+)
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def simulate(
     scenario: str,
@@ -59,6 +66,7 @@ def simulate(
     sensor_names: str,
     out: Path,
     force: bool,
+    bag: Path | None,
     quiet: bool,
 ) -> None:
     """Simulate a vessel following a path in waves, with the deck sensors.
@@ -87,6 +95,13 @@ def simulate(
             f"valid sensors: {', '.join(SENSOR_NAMES)}"
         )
     check_output_folder(out)
+    if bag is not None:
+        from curvitrack.io.bags import BAG_SUFFIXES
+        from curvitrack.io.files import check_output_file
+
+        if bag.suffix not in BAG_SUFFIXES:
+            raise InputError(f"--bag {bag}: the name must end in .bag (ROS 1) or .mcap")
+        check_output_file(bag)
     if out.is_dir() and any(out.iterdir()) and not force:
         held = sorted(path.name for path in out.iterdir())
         raise InputError(
@@ -95,9 +110,12 @@ def simulate(
         )
     truth = simulate_vessel(scenario, vessel, speed, duration, seed, sea_state, progress=not quiet)
     written = {"truth": write_pose_log(out / "truth.csv", truth.to_pose_log())}
-    if names:
-        logs = simulate_sensors(truth, names=names, seed=seed)
-        written.update(write_sensor_folder(out, logs))
+    logs = simulate_sensors(truth, names=names, seed=seed) if names else {}
+    written.update(write_sensor_folder(out, logs) if logs else {})
+    if bag is not None:
+        from curvitrack.io.bags import write_simulation_bag
+
+        written["bag"] = write_simulation_bag(bag, truth.to_pose_log(), logs)
     settings = {
         "scenario": scenario,
         "vessel": vessel,
