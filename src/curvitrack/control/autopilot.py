@@ -83,6 +83,7 @@ class Command:
         marker_age: time since the marker was last seen [s] (inf before the first sighting).
         braking: True when a failure replaced the MPC's command by the mission's brake command.
         forecast: the deck forecast the mission got (None: no fresh marker, or a failure).
+        planned_states: (Mp, 12) the MPC's predicted states (None when braking).
     """
 
     t: float
@@ -96,6 +97,7 @@ class Command:
     marker_age: float
     braking: bool
     forecast: DeckForecast | None
+    planned_states: NDArray[np.float64] | None = None
 
 
 class Autopilot:
@@ -169,10 +171,10 @@ class Autopilot:
         out = self.mission.update(MissionInputs(t, state, forecast, self._seen_at, self._height(t)))
         try:
             result = self.mpc.solve(state, out.reference, out.deck_z, out.deck_vz)
-            status, solve_time = result.status, result.solve_time_s
+            status, solve_time, planned = result.status, result.solve_time_s, result.states
             velocity, rate = result.velocity_command, result.heading_rate_command
         except InputError as error:  # e.g. a reference that overflowed: the MPC reports it
-            status, solve_time = f"fallback: not solved ({error})", 0.0
+            status, solve_time, planned = f"fallback: not solved ({error})", 0.0, None
             velocity, rate = np.full(3, math.nan), math.nan
         braking = status.startswith("fallback") or not (
             np.all(np.isfinite(velocity)) and math.isfinite(rate)
@@ -192,6 +194,7 @@ class Autopilot:
             marker_age=math.inf if self._seen_at is None else t - self._seen_at,
             braking=braking,
             forecast=forecast,
+            planned_states=None if braking else planned,
         )
 
     # ----------------------------------------------------------------- internals

@@ -1,0 +1,66 @@
+"""``curvitrack sim-ros``: one chase of the study with our simulator as a ROS 1 node, against the
+``curvitrack-ros`` node (docs/ros.md)."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+
+@click.command("sim-ros")
+@click.option(
+    "--config",
+    "config_path",
+    default="",
+    help="Chase study TOML (ChaseStudyConfig; empty: its defaults); give the autopilot node the "
+    "same ~chase_config.",
+)
+@click.option("--attempt", type=int, default=0, show_default=True, help="The study's attempt.")
+@click.option("--landing-time", type=float, default=None, help="Override the request time [s].")
+@click.option("--sea-state", default=None, help="Override the study's sea state (e.g. calm).")
+@click.option("--speed", type=float, default=None, help="Override the vessel speed [m/s].")
+@click.option(
+    "--real-time-factor",
+    type=float,
+    default=1.0,
+    show_default=True,
+    help="Simulated / wall time; 0: lock-step with the autopilot's ticks (--rate).",
+)
+@click.option("--rate", type=float, default=50.0, show_default=True, help="Autopilot ~rate [Hz].")
+@click.option("--autopilot", default="/curvitrack", show_default=True, help="Autopilot node.")
+@click.option("--timeout", type=float, default=60.0, show_default=True, help="Wait for it [s].")
+def sim_ros(
+    config_path, attempt, landing_time, sea_state, speed, real_time_factor, rate, autopilot,
+    timeout,
+) -> None:  # fmt: skip
+    """Run one chase of `study chase` over ROS: publish /clock, the marker pose and the UAV's
+    odometry, fly the autopilot's cmd_vel; print the outcome as JSON. Needs a roscore."""
+    from curvitrack.configbase import build_config, load_config, require_finite
+    from curvitrack.errors import InputError
+    from curvitrack.ros.master import require_master
+    from curvitrack.studies.chase_study import ChaseStudyConfig
+
+    study = load_config(ChaseStudyConfig, config_path) if config_path else ChaseStudyConfig()
+    overrides = {"sea_state": sea_state, "speed": speed}
+    values = study.model_dump() | {k: v for k, v in overrides.items() if v is not None}
+    study = build_config(ChaseStudyConfig, values, source="sim-ros")
+    if attempt < 0:
+        raise InputError(f"--attempt must be >= 0, got {attempt}")
+    require_finite("--rate", rate, positive=True)
+    require_finite("--real-time-factor", real_time_factor, non_negative=True)
+    request = study.landing_time(attempt) if landing_time is None else landing_time
+    config = study.chase_config(require_finite("--landing-time", request, non_negative=True))
+    require_master()
+
+    import rospy
+
+    from curvitrack.ros.sim_node import SIM_NODE_NAME, SimNode
+
+    rospy.set_param("/use_sim_time", True)
+    rospy.init_node(SIM_NODE_NAME, disable_signals=True)
+    node = SimNode(config, study.seed + attempt, autopilot, real_time_factor or None, rate)
+    node.wait_for_autopilot(timeout)
+    result = node.run()
+    click.echo(json.dumps(result.summary() | {"landing_time_s": request, "attempt": attempt}))
+    rospy.signal_shutdown("sim-ros done")

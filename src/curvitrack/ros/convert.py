@@ -1,0 +1,115 @@
+"""ROS messages <-> the Autopilot's types (docs/ros.md). Works on any object with the message's
+fields (rospy's and rosbags' classes alike); imports no ROS module.
+
+Frames: every message is in the world frame (ENU, ``~frame_id``); ``nav_msgs/Odometry``'s twist
+is in its child (body) frame, as ROS defines it, and is rotated into the world here.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from curvitrack.control.uav_model import N_STATES, UavState
+from curvitrack.geometry import (
+    euler_zyx_from_rotation,
+    quaternion_from_euler_zyx,
+    yaw_from_quaternion,
+)
+from curvitrack.prediction.measurements import PoseMeasurement
+
+NSEC_PER_SEC = 1_000_000_000
+
+
+def stamp_seconds(stamp: Any) -> float:
+    """Seconds of a rospy / genpy time (``secs``, ``nsecs``), the sum ``Time.to_sec`` makes."""
+    return float(stamp.secs) + float(stamp.nsecs) / 1e9
+
+
+def quaternion_rotation(q: Any) -> NDArray[np.float64] | None:
+    """Rotation matrix (body to world) of a quaternion message; None if it is not finite or
+    zero."""
+    values = (q.x, q.y, q.z, q.w)
+    norm = math.sqrt(sum(v * v for v in values)) if all(map(math.isfinite, values)) else 0.0
+    if not norm > 0.0:
+        return None
+    x, y, z, w = (v / norm for v in values)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def deck_measurement(msg: Any, t_received: float) -> PoseMeasurement | None:
+    """The marker's ``PoseStamped`` as an AprilTag :class:`PoseMeasurement` (stamp = capture
+    time, ``t_received`` = arrival [s]); None when a value is not finite or the quaternion is
+    zero."""
+    p, q = msg.pose.position, msg.pose.orientation
+    t = stamp_seconds(msg.header.stamp)
+    values = (t, p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+    if not all(map(math.isfinite, values)) or not (q.x or q.y or q.z or q.w):
+        return None
+    heading = yaw_from_quaternion(q.x, q.y, q.z, q.w)
+    return PoseMeasurement(t, p.x, p.y, p.z, heading, "apriltag", t_received)
+
+
+class OdometryState:
+    """The MPC's 12-state (:class:`~curvitrack.control.uav_model.UavState`) from
+    ``nav_msgs/Odometry``.
+
+    Position and heading from the pose; world velocity = R(q) v_body; heading rate, the ZYX
+    yaw rate of the body rates ``(w_y sin(roll) + w_z cos(roll)) / cos(pitch)``. Odometry has no
+    acceleration: it is the difference of the last two velocities (and heading rates) over their
+    stamps (0 for the first message or a stamp that does not increase).
+    """
+
+    def __init__(self) -> None:
+        self._last: tuple[float, NDArray[np.float64]] | None = None
+        self._heading: float | None = None
+
+    def update(self, msg: Any) -> NDArray[np.float64] | None:
+        """The state at the message's stamp; None (nothing kept) when a value is not finite."""
+        pose, twist = msg.pose.pose, msg.twist.twist
+        rotation = quaternion_rotation(pose.orientation)
+        t = stamp_seconds(msg.header.stamp)
+        p, v, w = pose.position, twist.linear, twist.angular
+        numbers = (t, p.x, p.y, p.z, v.x, v.y, v.z, w.x, w.y, w.z)
+        if rotation is None or not all(map(math.isfinite, numbers)):
+            return None
+        roll, pitch, yaw = euler_zyx_from_rotation(rotation)
+        if self._heading is not None:  # the MPC's heading is continuous: unwrap
+            yaw = self._heading + math.remainder(yaw - self._heading, 2.0 * math.pi)
+        rates = np.array([*rotation @ np.array([v.x, v.y, v.z]), 0.0])
+        rates[3] = (w.y * math.sin(roll) + w.z * math.cos(roll)) / math.cos(pitch)
+        acceleration = np.zeros(4)
+        if self._last is not None and t > self._last[0]:
+            acceleration = (rates - self._last[1]) / (t - self._last[0])
+        self._last, self._heading = (t, rates), yaw
+        state = np.empty(N_STATES)
+        state[[UavState.X, UavState.Y, UavState.Z, UavState.HEADING]] = (p.x, p.y, p.z, yaw)
+        state[[UavState.VX, UavState.VY, UavState.VZ, UavState.HEADING_RATE]] = rates
+        state[[UavState.AX, UavState.AY, UavState.AZ, UavState.HEADING_ACC]] = acceleration
+        return state if np.all(np.isfinite(state)) else None
+
+
+def odometry_fields(
+    position: NDArray[np.float64],
+    rotation: NDArray[np.float64],
+    velocity_world: NDArray[np.float64],
+    body_rates: NDArray[np.float64],
+) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """(quaternion x, y, z, w; body linear velocity; body angular velocity) of an odometry
+    message for a body at ``position`` with ``rotation`` (body to world)."""
+    roll, pitch, yaw = euler_zyx_from_rotation(rotation)
+    body_velocity = rotation.T @ np.asarray(velocity_world, dtype=float)
+    return (
+        quaternion_from_euler_zyx(roll, pitch, yaw),
+        tuple(float(v) for v in body_velocity),
+        tuple(float(v) for v in body_rates),
+    )

@@ -1,0 +1,20 @@
+<!-- The curvitrack Autopilot on a vehicle (docs/ros.md):
+     roslaunch curvitrack autopilot.launch config:=/path/autopilot.toml
+       deck_pose:=/uav1/deck/pose uav_odom:=/uav1/odometry/odom_main
+       cmd_vel:=/uav1/mavros/setpoint_velocity/cmd_vel frame_id:=uav1/world_origin -->
+<launch>
+  <arg name="config" doc="TOML file of AutopilotConfig"/>
+  <arg name="rate" default="50"/>
+  <arg name="frame_id" default="world"/>
+  <arg name="deck_pose" default="~deck_pose"/>
+  <arg name="uav_odom" default="~uav_odom"/>
+  <arg name="cmd_vel" default="~cmd_vel"/>
+  <node name="curvitrack" pkg="curvitrack" type="autopilot" output="screen" required="true">
+    <param name="config" value="$(arg config)"/>
+    <param name="rate" value="$(arg rate)"/>
+    <param name="frame_id" value="$(arg frame_id)"/>
+    <remap from="~deck_pose" to="$(arg deck_pose)"/>
+    <remap from="~uav_odom" to="$(arg uav_odom)"/>
+    <remap from="~cmd_vel" to="$(arg cmd_vel)"/>
+  </node>
+</launch>

@@ -1,0 +1,294 @@
+"""``curvitrack-ros``: the :class:`~curvitrack.control.autopilot.Autopilot` as a ROS 1 node
+(node name ``curvitrack``; docs/ros.md has the interface, the set-up and the launch files).
+
+A thin wrapper: the callbacks turn messages into the Autopilot's types and queue them in arrival
+order; a loop ticks the Autopilot at ``~rate`` on the ROS clock (``/clock`` with
+``use_sim_time``: ticks fall on the multiples of the period, whole nanoseconds, so a replay is
+deterministic) and publishes its command. Safety, in the node:
+
+- no odometry for ``~odom_timeout`` (0.2 s): the command is zero velocity, ``~mode`` says why;
+- a non-finite message, or a marker pose not in ``~frame_id``, is dropped and counted
+  (``~stats``);
+- nothing non-finite is ever published (a non-finite command would be replaced by zero).
+
+rospy is imported only here, when the node starts: the library works without ROS.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from curvitrack.control.autopilot import Autopilot, Command
+from curvitrack.control.autopilot_config import AutopilotConfig
+from curvitrack.errors import InputError
+from curvitrack.geometry import quaternion_from_euler_zyx
+from curvitrack.ros.convert import NSEC_PER_SEC, OdometryState, deck_measurement, stamp_seconds
+
+NODE_NAME = "curvitrack"
+#: node parameters and their defaults (docs/ros.md)
+DEFAULT_RATE_HZ = 50.0
+DEFAULT_FRAME = "world"
+#: no odometry for this long [s]: zero velocity (the issue's safety rule)
+DEFAULT_ODOM_TIMEOUT = 0.2
+#: the forecast and the MPC's plan are published at this rate [Hz] (for rviz / Foxglove; at
+#: every tick they would cost the command's latency)
+DEFAULT_PATH_RATE_HZ = 10.0
+
+
+def autopilot_config(config: str, chase_config: str | None) -> AutopilotConfig:
+    """The Autopilot's config: ``~config``, a TOML file of :class:`AutopilotConfig`; or, for our
+    simulator, ``~chase_config``: a TOML file of a chase study (empty string: its defaults),
+    whose simulated vehicle gives the limits (the closed loop of ``study chase``)."""
+    from curvitrack.configbase import load_config
+
+    if chase_config is not None:
+        from curvitrack.studies.chase_study import ChaseStudyConfig
+
+        study = load_config(ChaseStudyConfig, chase_config) if chase_config else ChaseStudyConfig()
+        return study.chase_config(landing_time=0.0).autopilot_config("curvitrack")
+    if not config:
+        raise InputError("parameter ~config: give a TOML file of AutopilotConfig (docs/ros.md)")
+    return load_config(AutopilotConfig, config)
+
+
+class AutopilotNode:
+    """The node (module docstring). Construct after ``rospy.init_node``; :meth:`spin` runs it.
+
+    Args:
+        config: the Autopilot's config.
+        rate: tick rate [Hz]; frame_id: the world frame of every input and output;
+        odom_timeout: [s]; path_rate: [Hz] of ``~predicted_path`` and ``~planned_path``.
+    """
+
+    def __init__(
+        self,
+        config: AutopilotConfig,
+        rate: float = DEFAULT_RATE_HZ,
+        frame_id: str = DEFAULT_FRAME,
+        odom_timeout: float = DEFAULT_ODOM_TIMEOUT,
+        path_rate: float = DEFAULT_PATH_RATE_HZ,
+    ) -> None:
+        import rospy
+        from geometry_msgs.msg import PoseStamped, TwistStamped
+        from nav_msgs.msg import Odometry
+        from nav_msgs.msg import Path as PathMsg
+        from std_msgs.msg import String
+        from std_srvs.srv import Trigger, TriggerResponse
+
+        for name, value in (("~rate", rate), ("~odom_timeout", odom_timeout)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise InputError(f"parameter {name} must be a finite number > 0, got {value}")
+        self.rospy, self._trigger_response = rospy, TriggerResponse
+        self._msgs = {"twist": TwistStamped, "path": PathMsg, "pose": PoseStamped}
+        self.autopilot = Autopilot(config)
+        self.period_ns = round(NSEC_PER_SEC / rate)
+        self.frame_id, self.odom_timeout_ns = frame_id, round(odom_timeout * NSEC_PER_SEC)
+        self.path_every = max(1, round(rate / path_rate)) if path_rate > 0 else 0
+        self._lock = threading.Lock()
+        self._pending: list = []
+        self._odometry = OdometryState()
+        self._state: np.ndarray | None = None
+        self._state_arrival_ns: int | None = None
+        self.received: Counter[str] = Counter()
+        self.dropped: Counter[str] = Counter()
+        self.ticks = 0
+        self.last_command: Command | None = None
+        self.cmd_pub = rospy.Publisher("~cmd_vel", TwistStamped, queue_size=10)
+        self.predicted_pub = rospy.Publisher("~predicted_path", PathMsg, queue_size=2)
+        self.planned_pub = rospy.Publisher("~planned_path", PathMsg, queue_size=2)
+        self.mode_pub = rospy.Publisher("~mode", String, queue_size=10)
+        self._string = String
+        rospy.Subscriber("~deck_pose", PoseStamped, self._on_deck_pose, queue_size=100)
+        rospy.Subscriber("~uav_odom", Odometry, self._on_odometry, queue_size=100)
+        rospy.Service("~land", Trigger, self._on_land)
+        rospy.Service("~abort", Trigger, self._on_abort)
+        rospy.Service("~stats", Trigger, self._on_stats)
+
+    # ----------------------------------------------------------------- inputs
+    def _now(self) -> float:
+        return stamp_seconds(self.rospy.get_rostime())
+
+    def _on_deck_pose(self, msg: Any) -> None:
+        arrival = self._now()
+        measurement = deck_measurement(msg, arrival)
+        with self._lock:
+            if msg.header.frame_id != self.frame_id:
+                self.dropped[f"deck_pose frame {msg.header.frame_id!r}"] += 1
+            elif measurement is None:
+                self.dropped["deck_pose non-finite"] += 1
+            else:
+                self.received["deck_pose"] += 1
+                self._pending.append(measurement)
+
+    def _on_odometry(self, msg: Any) -> None:
+        arrival_ns = self.rospy.get_rostime().to_nsec()
+        with self._lock:
+            if msg.header.frame_id != self.frame_id:
+                self.dropped[f"uav_odom frame {msg.header.frame_id!r}"] += 1
+                return
+            state = self._odometry.update(msg)
+            if state is None:
+                self.dropped["uav_odom non-finite"] += 1
+                return
+            self.received["uav_odom"] += 1
+            self._state, self._state_arrival_ns = state, arrival_ns
+
+    def _on_land(self, _request: Any) -> Any:
+        with self._lock:
+            self.autopilot.request_landing()
+        return self._trigger_response(success=True, message="landing requested")
+
+    def _on_abort(self, _request: Any) -> Any:
+        with self._lock:
+            self.autopilot.abort()
+        return self._trigger_response(success=True, message="abort requested")
+
+    def stats(self) -> dict[str, Any]:
+        """What the node received, dropped and did (the ``~stats`` service's JSON)."""
+        with self._lock:
+            command = self.last_command
+            return {
+                "now": self._now(),
+                "ticks": self.ticks,
+                "received": dict(self.received),
+                "dropped": dict(self.dropped),
+                "mode": None if command is None else command.mode.value,
+                "failures": len(self.autopilot.failures),
+            }
+
+    def _on_stats(self, _request: Any) -> Any:
+        return self._trigger_response(success=True, message=json.dumps(self.stats()))
+
+    # ----------------------------------------------------------------- the loop
+    def spin(self) -> None:
+        """Tick on the multiples of the period on the ROS clock until shutdown."""
+        rospy = self.rospy
+        condition = rospy.rostime.get_rostime_cond()
+        while not rospy.is_shutdown() and rospy.get_rostime().is_zero():
+            with condition:  # use_sim_time: wait for the first /clock
+                condition.wait(0.05)
+        now_ns = rospy.get_rostime().to_nsec()
+        next_ns = -(-now_ns // self.period_ns) * self.period_ns
+        while not rospy.is_shutdown():
+            now_ns = rospy.get_rostime().to_nsec()
+            if now_ns < next_ns:
+                with condition:  # notified on /clock; a timed wait on the wall clock
+                    condition.wait(min((next_ns - now_ns) / NSEC_PER_SEC, 0.01))
+                continue
+            self.tick(rospy.Time(nsecs=now_ns))
+            next_ns = (now_ns // self.period_ns + 1) * self.period_ns
+
+    def tick(self, stamp: Any) -> Command | None:
+        """One tick at ROS time ``stamp``: the Autopilot's command, or zero velocity without
+        fresh odometry; published on ``~cmd_vel`` and ``~mode``."""
+        t = stamp_seconds(stamp)
+        with self._lock:
+            self.ticks += 1
+            arrival_ns = self._state_arrival_ns
+            age_ns = math.inf if arrival_ns is None else stamp.to_nsec() - arrival_ns
+            command, reason = None, None
+            if age_ns > self.odom_timeout_ns:  # whole nanoseconds: a replay decides alike
+                reason = f"no odometry for {age_ns / NSEC_PER_SEC:.2f} s: zero velocity"
+            else:
+                batch, self._pending = self._pending, []
+                try:
+                    command = self.autopilot.tick(t, self._state, batch)
+                except InputError as error:  # nothing applied; said on ~mode
+                    self.dropped["tick refused"] += 1
+                    reason = f"input refused ({error}): zero velocity"
+            self.last_command = command
+        velocity, rate = (np.zeros(3), 0.0) if command is None else self._finite(command)
+        self._publish_command(stamp, velocity, rate)
+        mode = reason if command is None else command.mode.value
+        if command is not None and command.phase is not None:
+            mode = f"{mode}:{command.phase.value}"
+        if command is not None and command.events:  # e.g. "follow [abort: abort requested]"
+            mode += " [" + "; ".join(f"{e.kind}: {e.detail}" for e in command.events) + "]"
+        self.mode_pub.publish(self._string(data=mode))
+        if command is not None and self.path_every and self.ticks % self.path_every == 0:
+            self._publish_paths(stamp, command)
+        return command
+
+    def _finite(self, command: Command) -> tuple[np.ndarray, float]:
+        velocity, rate = command.velocity, command.heading_rate
+        if np.all(np.isfinite(velocity)) and math.isfinite(rate):
+            return velocity, rate
+        self.dropped["non-finite command"] += 1  # never happens: the Autopilot brakes instead
+        return np.zeros(3), 0.0
+
+    def _publish_command(self, stamp: Any, velocity: np.ndarray, rate: float) -> None:
+        msg = self._msgs["twist"]()
+        msg.header.stamp, msg.header.frame_id = stamp, self.frame_id
+        msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z = (float(v) for v in velocity)
+        msg.twist.angular.z = float(rate)
+        self.cmd_pub.publish(msg)
+
+    def _path(self, stamp: Any, times, x, y, z, heading) -> Any:
+        path = self._msgs["path"]()
+        path.header.stamp, path.header.frame_id = stamp, self.frame_id
+        for k in range(len(times)):
+            pose = self._msgs["pose"]()
+            pose.header.stamp = self.rospy.Time.from_sec(float(times[k]))
+            pose.header.frame_id = self.frame_id
+            position, orientation = pose.pose.position, pose.pose.orientation
+            position.x, position.y, position.z = float(x[k]), float(y[k]), float(z[k])
+            q = quaternion_from_euler_zyx(0.0, 0.0, float(heading[k]))
+            orientation.x, orientation.y, orientation.z, orientation.w = q
+            path.poses.append(pose)
+        return path
+
+    def _publish_paths(self, stamp: Any, command: Command) -> None:
+        f = command.forecast
+        if f is not None and np.all(np.isfinite([f.x, f.y, f.z, f.heading])):
+            self.predicted_pub.publish(self._path(stamp, f.t, f.x, f.y, f.z, f.heading))
+        plan = command.planned_states
+        if plan is not None and np.all(np.isfinite(plan)):
+            times = command.t + self.autopilot.config.mpc.dt_p * np.arange(1, len(plan) + 1)
+            columns = plan[:, [0, 3, 6, 9]].T  # x, y, z, heading (UavState layout)
+            self.planned_pub.publish(self._path(stamp, times, *columns))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``curvitrack-ros``: init the node, read its parameters, spin."""
+    import sys
+
+    argv = sys.argv if argv is None else argv
+    if "--package-path" in argv[1:]:  # for ROS_PACKAGE_PATH: the launch files' package
+        print(Path(__file__).parent / "launch")
+        return 0
+    from curvitrack.ros.master import require_master
+
+    try:
+        require_master()
+    except InputError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    import rospy
+
+    rospy.init_node(NODE_NAME, argv=argv)
+    try:
+        chase = None  # ~chase_config set (even empty): the simulated vehicle of study chase
+        if rospy.has_param("~chase_config"):
+            chase = str(rospy.get_param("~chase_config") or "")
+        config = autopilot_config(str(rospy.get_param("~config", "")), chase)
+        node = AutopilotNode(
+            config,
+            rate=float(rospy.get_param("~rate", DEFAULT_RATE_HZ)),
+            frame_id=str(rospy.get_param("~frame_id", DEFAULT_FRAME)),
+            odom_timeout=float(rospy.get_param("~odom_timeout", DEFAULT_ODOM_TIMEOUT)),
+            path_rate=float(rospy.get_param("~path_rate", DEFAULT_PATH_RATE_HZ)),
+        )
+    except (InputError, ValueError, TypeError) as error:
+        rospy.logfatal(f"curvitrack-ros: {error}")
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    rospy.loginfo(f"curvitrack-ros: ticking at {1e9 / node.period_ns:g} Hz in {node.frame_id}")
+    node.spin()
+    return 0

@@ -1,0 +1,219 @@
+"""``curvitrack sim-ros``: our chase simulator as a ROS 1 node (docs/ros.md).
+
+One chase of the study (:class:`~curvitrack.studies.chase_study.ChaseStudyConfig`: vessel,
+triangle, speed, sea state, the UAV following, the landing request) runs on the simulator's own
+clock, which it publishes on ``/clock`` (the nodes run with ``use_sim_time``). At every clock
+step (``vessel_sim.dt``) it
+
+- publishes what the camera delivered by then (:class:`~curvitrack.sim.sensor_suite.
+  SensorSuite`: field of view, range-dependent noise, latency; stamped with the exposure time) as
+  ``geometry_msgs/PoseStamped`` on ``AUTOPILOT/deck_pose``, and the UAV's odometry
+  (``nav_msgs/Odometry``, twist in the body frame) on ``AUTOPILOT/uav_odom``;
+- hands the latest ``AUTOPILOT/cmd_vel`` (velocity, heading rate) to the quadrotor's inner loop;
+- calls ``AUTOPILOT/land`` at the landing time;
+- advances the world; a touchdown or a crash ends the run.
+
+Paced at ``real_time_factor`` (wall clock), or in lock-step: after each clock step that reaches
+one of the autopilot's ticks (multiples of 1 / ``rate``) it waits for that tick's command, so
+that the loop does not depend on the machine's load.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from curvitrack.errors import InputError
+from curvitrack.prediction.measurements import PoseMeasurement
+from curvitrack.ros.convert import NSEC_PER_SEC, odometry_fields
+from curvitrack.sim.chase_config import ChaseConfig, check_chase
+from curvitrack.sim.chase_world import ChaseWorld, Contact
+from curvitrack.sim.sensor_suite import SensorSuite
+
+SIM_NODE_NAME = "curvitrack_sim"
+#: the simulated run starts at this ROS time [s] (time 0 means "no clock yet" to ROS); before,
+#: the clock runs from 1 s in steps of PRE_START_STEP while the nodes connect
+START_TIME = 100.0
+PRE_START_STEP = 0.02
+
+
+@dataclass(frozen=True)
+class SimRosResult:
+    """How a run over ROS ended: ``contact`` (None: the duration ran out), the simulated time
+    [s], the commands taken, the wall time [s]."""
+
+    contact: Contact | None
+    simulated: float
+    commands: int
+    wall_time: float
+
+    def summary(self) -> dict:
+        c = self.contact
+        return {
+            "outcome": "unfinished" if c is None else ("success" if c.success else c.kind),
+            "contact": None if c is None else c.kind,
+            "offset_m": None if c is None else c.offset,
+            "simulated_s": self.simulated,
+            "commands": self.commands,
+            "wall_time_s": self.wall_time,
+        }
+
+
+class SimNode:
+    """The simulator node (module docstring). Construct after ``rospy.init_node``.
+
+    Args:
+        config: the chase (its ``landing_time`` is when ``AUTOPILOT/land`` is called).
+        seed: waves and sensor noise.
+        autopilot: the autopilot node's name (its topics and services are under it).
+        real_time_factor: simulated / wall time (> 0); None: lock-step with ``rate``.
+        rate: the autopilot's tick rate [Hz] (lock-step only).
+    """
+
+    def __init__(
+        self,
+        config: ChaseConfig,
+        seed: int,
+        autopilot: str = "/curvitrack",
+        real_time_factor: float | None = 1.0,
+        rate: float = 50.0,
+    ) -> None:
+        import rospy
+        from geometry_msgs.msg import PoseStamped, TwistStamped
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+
+        check_chase(config)
+        if real_time_factor is not None and not (real_time_factor > 0.0):
+            raise InputError(f"--real-time-factor must be > 0, got {real_time_factor}")
+        self.rospy, self.config, self.frame_id = rospy, config, "world"
+        self.world = ChaseWorld(config, seed)
+        self.sensors = SensorSuite(config, seed)
+        self.real_time_factor, self.period_ns = real_time_factor, round(NSEC_PER_SEC / rate)
+        self._types = {"pose": PoseStamped, "odom": Odometry, "clock": Clock}
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
+        self.pose_pub = rospy.Publisher(f"{autopilot}/deck_pose", PoseStamped, queue_size=100)
+        self.odom_pub = rospy.Publisher(f"{autopilot}/uav_odom", Odometry, queue_size=100)
+        self.land_service = f"{autopilot}/land"
+        self._command: tuple[int, np.ndarray, float] | None = None
+        self._changed = threading.Condition()
+        self.commands = 0
+        self._sub = rospy.Subscriber(
+            f"{autopilot}/cmd_vel", TwistStamped, self._on_cmd, queue_size=100
+        )
+
+    def _on_cmd(self, msg) -> None:
+        v, w = msg.twist.linear, msg.twist.angular
+        command = np.array([v.x, v.y, v.z]), float(w.z)
+        if not (np.all(np.isfinite(command[0])) and math.isfinite(command[1])):
+            return  # the autopilot never sends one; the plant would not take it
+        with self._changed:
+            self._command = (msg.header.stamp.to_nsec(), *command)
+            self.commands += 1
+            self._changed.notify_all()
+
+    def _stamp(self, t: float):
+        return self.rospy.Time(nsecs=round((START_TIME + t) * NSEC_PER_SEC))
+
+    def _publish_pose(self, m: PoseMeasurement) -> None:
+        from curvitrack.geometry import quaternion_from_euler_zyx
+
+        msg = self._types["pose"]()
+        msg.header.stamp, msg.header.frame_id = self._stamp(m.t), self.frame_id
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = m.x, m.y, m.z
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = quaternion_from_euler_zyx(0.0, 0.0, m.heading)
+        self.pose_pub.publish(msg)
+
+    def _publish_odometry(self, stamp) -> None:
+        quad = self.world.uav_state
+        q, v, w = odometry_fields(quad.position, quad.rotation, quad.velocity, quad.body_rates)
+        msg = self._types["odom"]()
+        msg.header.stamp, msg.header.frame_id, msg.child_frame_id = stamp, self.frame_id, "uav"
+        p = msg.pose.pose.position
+        p.x, p.y, p.z = (float(c) for c in quad.position)
+        o = msg.pose.pose.orientation
+        o.x, o.y, o.z, o.w = q
+        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+        lin.x, lin.y, lin.z = v
+        ang.x, ang.y, ang.z = w
+        self.odom_pub.publish(msg)
+
+    def wait_for_autopilot(self, timeout: float) -> None:
+        """Advance the clock before the start until the autopilot is connected both ways and has
+        sent a command (its zero-velocity one: no odometry yet); a command sent before our
+        subscription connected is lost, the next tick's is not."""
+        deadline = time.monotonic() + timeout
+        before = 1.0 - START_TIME
+        while not self.rospy.is_shutdown():
+            self.clock_pub.publish(self._types["clock"](clock=self._stamp(before)))
+            before = min(before + PRE_START_STEP, -1.0)
+            connected = all(
+                link.get_num_connections() for link in (self.pose_pub, self.odom_pub, self._sub)
+            )
+            with self._changed:
+                answered = self._command is not None
+            if connected and answered:
+                self.rospy.wait_for_service(self.land_service, timeout=max(0.1, timeout))
+                return
+            if time.monotonic() > deadline:
+                raise InputError(f"no autopilot answered on {self.pose_pub.resolved_name}")
+            time.sleep(0.05)
+
+    def _wait_for_tick(self, now_ns: int, timeout: float = 5.0) -> None:
+        """Lock-step: wait for the command of the latest tick at or before ``now_ns``."""
+        due = now_ns // self.period_ns * self.period_ns
+        deadline = time.monotonic() + timeout
+        with self._changed:
+            while not self.rospy.is_shutdown():
+                if self._command is not None and self._command[0] >= due:
+                    return
+                if not self._changed.wait(max(0.0, deadline - time.monotonic())):
+                    raise InputError(f"no command for the tick at {due / NSEC_PER_SEC:.3f} s")
+
+    def run(self) -> SimRosResult:
+        """Run the chase until a contact or its duration (module docstring)."""
+        c, world = self.config, self.world
+        dt = c.vessel_sim.dt
+        steps = round(c.duration / dt)
+        wall_start, landing_requested = time.monotonic(), c.landing_time is None
+        contact = None
+        last_tick = -1
+        for k in range(steps + 1):
+            stamp = self._stamp(world.t)
+            for m in self.sensors.poll(world):
+                if type(m) is PoseMeasurement and m.sensor == "apriltag":
+                    self._publish_pose(m)
+            self._publish_odometry(stamp)
+            if not landing_requested and world.t >= c.landing_time:
+                self.rospy.ServiceProxy(self.land_service, _trigger())()
+                landing_requested = True
+            if self.real_time_factor is not None:
+                delay = wall_start + world.t / self.real_time_factor - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            self.clock_pub.publish(self._types["clock"](clock=stamp))
+            now_ns = stamp.to_nsec()
+            if self.real_time_factor is None and now_ns // self.period_ns > last_tick:
+                self._wait_for_tick(now_ns)
+                last_tick = now_ns // self.period_ns
+            with self._changed:
+                command = self._command
+            if command is not None:
+                world.command(world.t, command[1], command[2])
+            if k == steps or self.rospy.is_shutdown():
+                break
+            contact = world.advance((k + 1) * dt)
+            if contact is not None:
+                break
+        return SimRosResult(contact, world.t, self.commands, time.monotonic() - wall_start)
+
+
+def _trigger():
+    from std_srvs.srv import Trigger
+
+    return Trigger

@@ -1,0 +1,231 @@
+"""The curvitrack-ros node against a real roscore (skipped without ROS: tests/ros_harness.py).
+
+A simulated chase is replayed through the node's topics on a deterministic /clock; every
+command must equal the offline Autopilot's on the same inputs to 1e-9.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from tests.ros_harness import BIN, NodeClient, ros_session_fixture, stop
+
+from curvitrack.control.autopilot import Autopilot
+from curvitrack.geometry import quaternion_from_euler_zyx
+from curvitrack.prediction.measurements import PoseMeasurement
+from curvitrack.ros.convert import OdometryState, deck_measurement, odometry_fields
+from curvitrack.ros.node import autopilot_config
+
+T0_NS = 10_000_000_000  # the replay's clock starts at 10 s (0 is "no clock" to ROS)
+RATE = 20.0  # the chase's control rate
+PERIOD_NS = 50_000_000
+
+
+@pytest.fixture(scope="module")
+def ros(tmp_path_factory):
+    yield from ros_session_fixture(tmp_path_factory)
+
+
+@dataclass
+class Tick:
+    """One tick of a recorded chase: the UAV's state for its odometry, the marker poses."""
+
+    t: float
+    position: np.ndarray
+    rotation: np.ndarray
+    velocity: np.ndarray
+    body_rates: np.ndarray
+    poses: list[PoseMeasurement] = field(default_factory=list)
+
+
+@pytest.fixture(scope="module")
+def recorded_chase() -> list[Tick]:
+    """A chase of the study's vehicle (landing at 2.5 s), flown by the offline Autopilot."""
+    from curvitrack.sim.chase_world import ChaseWorld
+    from curvitrack.sim.sensor_suite import SensorSuite
+    from curvitrack.studies.chase_study import ChaseStudyConfig
+
+    config = ChaseStudyConfig().chase_config(landing_time=2.5)
+    autopilot = Autopilot(config.autopilot_config("curvitrack"))
+    world, sensors = ChaseWorld(config, 3), SensorSuite(config, 3)
+    ticks, pending = [], []
+    for k in range(round(6.0 / config.vessel_sim.dt)):
+        pending += [m for m in sensors.poll(world) if type(m) is PoseMeasurement]
+        if k % config.control_every == 0:
+            if abs(world.t - 2.5) < 1e-9:
+                autopilot.request_landing()
+            q = world.uav_state
+            ticks.append(Tick(world.t, q.position, q.rotation, q.velocity, q.body_rates, pending))
+            command = autopilot.tick(world.t, world.uav.mpc_state(), pending)
+            world.command(world.t, command.velocity, command.heading_rate)
+            pending = []
+        assert world.advance((k + 1) * config.vessel_sim.dt) is None
+    return ticks
+
+
+def _stamp(rospy, seconds: float):
+    return rospy.Time(nsecs=round(seconds * 1e9))
+
+
+def _pose_msg(rospy, m: PoseMeasurement, frame: str = "world"):
+    from geometry_msgs.msg import PoseStamped
+
+    msg = PoseStamped()
+    msg.header.stamp, msg.header.frame_id = _stamp(rospy, T0_NS / 1e9 + m.t), frame
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = m.x, m.y, m.z
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = quaternion_from_euler_zyx(0.0, 0.0, m.heading)
+    return msg
+
+
+def _odom_msg(rospy, tick: Tick, ns: int):
+    from nav_msgs.msg import Odometry
+
+    q, v, w = odometry_fields(tick.position, tick.rotation, tick.velocity, tick.body_rates)
+    msg = Odometry()
+    msg.header.stamp, msg.header.frame_id = rospy.Time(nsecs=ns), "world"
+    p = msg.pose.pose.position
+    p.x, p.y, p.z = (float(c) for c in tick.position)
+    o = msg.pose.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    (lin, ang) = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z = v
+    ang.x, ang.y, ang.z = w
+    return msg
+
+
+@dataclass
+class Replay:
+    """What to do during a replay (tick indices)."""
+
+    land_at: int = 50
+    abort_at: int | None = None
+    gap: tuple[float, float] | None = None  # marker poses stamped in [a, b) s are withheld
+    garbage_at: tuple[int, ...] = ()  # a NaN pose and a pose in frame "map" at these ticks
+    odom_until: int | None = None  # no odometry after this tick
+
+
+def replay(ros, ticks: list[Tick], plan: Replay, name: str):
+    """Replay ``ticks`` into a fresh node; return (node commands, reference commands, stats,
+    modes)."""
+    rospy = ros.rospy
+    process = ros.autopilot(name, rate=RATE, chase_config="''")
+    try:
+        client = NodeClient(ros, name)
+        reference = Autopilot(autopilot_config("", ""))
+        odometry = OdometryState()
+        clock_ns = T0_NS - PERIOD_NS
+        client.set_clock(clock_ns)
+        sent, odom_arrival_ns, state = 0, None, None
+        results = []
+        for k, tick in enumerate(ticks):
+            tick_ns = T0_NS + k * PERIOD_NS
+            batch = []
+            for m in tick.poses:
+                if plan.gap and plan.gap[0] <= m.t < plan.gap[1]:
+                    continue
+                msg = _pose_msg(rospy, m)
+                client.deck.publish(msg)
+                batch.append(deck_measurement(msg, clock_ns / 1e9))
+            if k in plan.garbage_at:
+                nan = PoseMeasurement(tick.t, math.nan, 0.0, 0.0, 0.0)
+                client.deck.publish(_pose_msg(rospy, nan))
+                client.deck.publish(_pose_msg(rospy, tick.poses[0] if tick.poses else nan, "map"))
+                sent += 2
+            if plan.odom_until is None or k <= plan.odom_until:
+                msg = _odom_msg(rospy, tick, tick_ns)
+                client.odom.publish(msg)
+                state, odom_arrival_ns = odometry.update(msg), clock_ns
+                sent += 1
+            sent += len(batch)
+            client.wait_for(
+                lambda stats, n=sent: (
+                    sum(stats["received"].values()) + sum(stats["dropped"].values()) == n
+                ),
+                f"tick {k}'s messages",
+            )
+            if k == plan.land_at:
+                client.call("land")
+                reference.request_landing()
+            if k == plan.abort_at:
+                client.call("abort")
+                reference.abort()
+            client.set_clock(tick_ns)
+            clock_ns = tick_ns
+            got = client.command_at(tick_ns)
+            fresh = tick_ns - odom_arrival_ns <= 200_000_000  # the node's odometry timeout
+            expected = reference.tick(tick_ns / 1e9, state, batch) if fresh else None
+            results.append((tick_ns, got, expected))
+        stats, modes = client.stats(), list(client.modes)
+        client.close()
+        return results, stats, modes
+    finally:
+        stop(process)
+        print(ros.log(name)[-2000:])
+
+
+def _vector(msg) -> np.ndarray:
+    v, w = msg.twist.linear, msg.twist.angular
+    return np.array([v.x, v.y, v.z, w.x, w.y, w.z])
+
+
+def test_replay_equals_the_offline_autopilot_and_safety_rules(ros, recorded_chase):
+    """Landing at tick 50 (2.5 s), the marker withheld over [4.0, 4.8) s, garbage at three
+    ticks, odometry lost after tick 105 (5.25 s)."""
+    plan = Replay(gap=(4.0, 4.8), garbage_at=(10, 60, 90), odom_until=105)
+    results, stats, modes = replay(ros, recorded_chase, plan, "ap_replay")
+    compared = 0
+    for tick_ns, got, expected in results:
+        assert got.header.stamp.to_nsec() == tick_ns and got.header.frame_id == "world"
+        assert np.all(np.isfinite(_vector(got)))
+        if expected is None:  # more than 0.2 s without odometry: zero velocity
+            assert np.all(_vector(got) == 0.0)
+            continue
+        vector = np.array([*expected.velocity, 0.0, 0.0, expected.heading_rate])
+        np.testing.assert_allclose(_vector(got), vector, rtol=0, atol=1e-9)
+        compared += 1
+    assert compared == plan.odom_until + 1 + 3  # odometry 0.05-0.2 s old is still used
+    assert len(results) > compared
+    assert any(m.startswith("no odometry for") for m in modes[-3:]), modes[-3:]
+    assert stats["dropped"] == {"deck_pose non-finite": 3, "deck_pose frame 'map'": 3}
+    # the lost marker: landing before the gap, abort 0.5 s after the last pose before it
+    references = {tick_ns: expected for tick_ns, _, expected in results if expected is not None}
+    mode_at = {(ns - T0_NS) / 1e9: c.mode.value for ns, c in references.items()}
+    assert mode_at[3.95] == "landing"
+    last_seen = max(m.t for tick in recorded_chase for m in tick.poses if m.t < 4.0)
+    aborted = min(t for t, mode in mode_at.items() if t > 4.0 and mode == "abort")
+    assert 0.5 < aborted - last_seen <= 0.5 + 2 / RATE
+    assert "abort" in modes
+
+
+def test_land_and_abort_services(ros, recorded_chase):
+    plan = Replay(land_at=20, abort_at=60)
+    results, stats, modes = replay(ros, recorded_chase[:70], plan, "ap_services")
+    for _, got, expected in results:
+        vector = np.array([*expected.velocity, 0.0, 0.0, expected.heading_rate])
+        np.testing.assert_allclose(_vector(got), vector, rtol=0, atol=1e-9)
+    commands = [expected for _, _, expected in results]
+    assert commands[59].mode.value == "landing" and commands[60].mode.value != "landing"
+    assert [e.detail for e in commands[60].events if e.kind == "abort"] == ["abort requested"]
+    assert sum("abort: abort requested" in mode for mode in modes) == 1, modes[55:65]
+    assert stats["dropped"] == {} and stats["ticks"] >= 70
+
+
+def test_closed_loop_over_ros_lands_in_calm_water_at_3_m_s(ros):
+    """sim-ros + curvitrack-ros in lock-step on the simulated clock: the study's mission."""
+    process = ros.autopilot("curvitrack", rate=50, chase_config="''")
+    argv = [str(BIN / "curvitrack"), "sim-ros", "--speed", "3", "--sea-state", "calm"]
+    argv += ["--landing-time", "3", "--real-time-factor", "0", "--rate", "50"]
+    sim = ros.start(argv, "sim_ros")
+    try:
+        assert sim.wait(timeout=900) == 0, ros.log("sim_ros")
+    finally:
+        stop(sim)
+        stop(process)
+    summary = json.loads(ros.log("sim_ros").strip().splitlines()[-1])
+    assert summary["outcome"] == "success", (summary, ros.log("curvitrack"))
+    assert summary["offset_m"] < 0.5 and summary["commands"] > 100
