@@ -28,8 +28,8 @@ def ros_missing() -> str | None:
     """Why the ROS tests cannot run here (None: they can)."""
     if importlib.util.find_spec("rospy") is None:
         return "rospy is not importable (ROS 1 from Debian + a --system-site-packages venv)"
-    if shutil.which("roscore") is None:
-        return "roscore is not installed (apt-get install ros-core)"
+    if shutil.which("roscore") is None or shutil.which("roslaunch") is None:
+        return "roscore / roslaunch are not installed (apt-get install ros-core)"
     if not (BIN / "curvitrack-ros").exists():
         return "the curvitrack-ros console script is not installed in this venv"
     return None
@@ -86,11 +86,15 @@ class RosSession:
         rospy.init_node("curvitrack_test", disable_signals=True)
         self.rospy = rospy
 
-    def start(self, argv: list[str], name: str) -> subprocess.Popen:
-        out = open(self.folder / f"{name}.out", "w")
-        return subprocess.Popen(
-            argv, env=self.env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True
-        )
+    def start(self, argv: list[str], name: str, env: dict | None = None) -> subprocess.Popen:
+        with open(self.folder / f"{name}.out", "w") as out:  # the child keeps its own copy
+            return subprocess.Popen(
+                argv,
+                env=self.env | (env or {}),
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
 
     def log(self, name: str) -> str:
         path = self.folder / f"{name}.out"

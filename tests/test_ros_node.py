@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,6 +19,7 @@ from curvitrack.control.autopilot import Autopilot
 from curvitrack.geometry import quaternion_from_euler_zyx
 from curvitrack.prediction.measurements import PoseMeasurement
 from curvitrack.ros.convert import OdometryState, deck_measurement, odometry_fields
+from curvitrack.ros.node import LAUNCH_FOLDER as LAUNCH
 from curvitrack.ros.node import autopilot_config
 
 T0_NS = 10_000_000_000  # the replay's clock starts at 10 s (0 is "no clock" to ROS)
@@ -216,16 +218,18 @@ def test_land_and_abort_services(ros, recorded_chase):
 
 
 def test_closed_loop_over_ros_lands_in_calm_water_at_3_m_s(ros):
-    """sim-ros + curvitrack-ros in lock-step on the simulated clock: the study's mission."""
-    process = ros.autopilot("curvitrack", rate=50, chase_config="''")
-    argv = [str(BIN / "curvitrack"), "sim-ros", "--speed", "3", "--sea-state", "calm"]
-    argv += ["--landing-time", "3", "--real-time-factor", "0", "--rate", "50"]
-    sim = ros.start(argv, "sim_ros")
+    """roslaunch chase.launch: sim-ros + curvitrack-ros in lock-step on the simulated clock, the
+    study's mission (triangle, `fast` WAM-V at 3 m/s, the UAV following), calm water."""
+    env = {"PATH": f"{BIN}:{os.environ['PATH']}", "ROS_PACKAGE_PATH": str(LAUNCH)}
+    argv = ["roslaunch", "curvitrack", "chase.launch", "sea_state:=calm", "speed:=3"]
+    argv += ["landing_time:=3", "real_time_factor:=0"]
+    launch = ros.start(argv, "roslaunch", env)
     try:
-        assert sim.wait(timeout=900) == 0, ros.log("sim_ros")
+        assert launch.wait(timeout=900) == 0, ros.log("roslaunch")
     finally:
-        stop(sim)
-        stop(process)
-    summary = json.loads(ros.log("sim_ros").strip().splitlines()[-1])
-    assert summary["outcome"] == "success", (summary, ros.log("curvitrack"))
+        stop(launch)
+    lines = [line for line in ros.log("roslaunch").splitlines() if line.startswith('{"outcome')]
+    summary = json.loads(lines[-1])
+    assert summary["outcome"] == "success", (summary, ros.log("roslaunch"))
     assert summary["offset_m"] < 0.5 and summary["commands"] > 100
+    assert summary["simulated_s"] < 3 + 30  # within the study's landing budget

@@ -39,6 +39,7 @@ def sim_ros(
     from curvitrack.configbase import build_config, load_config, require_finite
     from curvitrack.errors import InputError
     from curvitrack.ros.master import require_master
+    from curvitrack.sim.chase_config import check_chase
     from curvitrack.studies.chase_study import ChaseStudyConfig
 
     study = load_config(ChaseStudyConfig, config_path) if config_path else ChaseStudyConfig()
@@ -51,6 +52,7 @@ def sim_ros(
     require_finite("--real-time-factor", real_time_factor, non_negative=True)
     request = study.landing_time(attempt) if landing_time is None else landing_time
     config = study.chase_config(require_finite("--landing-time", request, non_negative=True))
+    check_chase(config)  # before ROS: a chase the vehicles cannot fly
     require_master()
 
     import rospy

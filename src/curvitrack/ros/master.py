@@ -12,7 +12,7 @@ def require_master() -> None:
         import rospy  # noqa: F401
     except ImportError:
         raise InputError(
-            "ROS 1 (rospy) is not importable: install it and use a venv made with "
+            "rospy (ROS 1) is not importable: install it and use a venv made with "
             "'/usr/bin/python3 -m venv --system-site-packages' (docs/ros.md)"
         ) from None
     if not rosgraph.is_master_online():

@@ -32,6 +32,8 @@ from curvitrack.geometry import quaternion_from_euler_zyx
 from curvitrack.ros.convert import NSEC_PER_SEC, OdometryState, deck_measurement, stamp_seconds
 
 NODE_NAME = "curvitrack"
+#: the launch files, a ROS package named curvitrack for roslaunch (docs/ros.md)
+LAUNCH_FOLDER = Path(__file__).parent / "launch"
 #: node parameters and their defaults (docs/ros.md)
 DEFAULT_RATE_HZ = 50.0
 DEFAULT_FRAME = "world"
@@ -261,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
 
     argv = sys.argv if argv is None else argv
     if "--package-path" in argv[1:]:  # for ROS_PACKAGE_PATH: the launch files' package
-        print(Path(__file__).parent / "launch")
+        print(LAUNCH_FOLDER)
         return 0
     from curvitrack.ros.master import require_master
 

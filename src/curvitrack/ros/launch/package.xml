@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
-<!-- Makes this folder the ROS package "curvitrack" for roslaunch (docs/ros.md):
-     export ROS_PACKAGE_PATH=$(curvitrack-ros --package-path):$ROS_PACKAGE_PATH -->
+<!-- Makes this folder the ROS package "curvitrack" for roslaunch: docs/ros.md says how to
+     put it on ROS_PACKAGE_PATH. -->
 <package format="2">
   <name>curvitrack</name>
   <version>0.1.0</version>
