@@ -11,8 +11,6 @@ import importlib.util
 import json
 import os
 import shutil
-import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -21,6 +19,10 @@ from pathlib import Path
 
 import pytest
 
+from curvitrack.ros.master import RosCore, free_port, stop_process
+
+__all__ = ["BIN", "NodeClient", "free_port", "ros_session_fixture", "stop"]
+stop = stop_process
 BIN = Path(sys.executable).parent
 
 
@@ -35,70 +37,16 @@ def ros_missing() -> str | None:
     return None
 
 
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
-def stop(process: subprocess.Popen, timeout: float = 10.0) -> None:
-    """SIGINT then SIGKILL to the process group of a process started here (by its id)."""
-    if process.poll() is not None:
-        return
-    for sig in (signal.SIGINT, signal.SIGKILL):
-        try:
-            os.killpg(process.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            process.wait(timeout)
-            return
-        except subprocess.TimeoutExpired:
-            continue
-
-
-class RosSession:
+class RosSession(RosCore):
     """The roscore of one test session and the test process's own node."""
 
     def __init__(self, folder: Path) -> None:
-        self.folder = folder
-        port = free_port()
-        self.env = os.environ | {
-            "ROS_MASTER_URI": f"http://127.0.0.1:{port}/",
-            "ROS_HOSTNAME": "127.0.0.1",
-            "ROS_HOME": str(folder),
-            "ROS_LOG_DIR": str(folder / "log"),
-            "PYTHONUNBUFFERED": "1",
-        }
-        os.environ.update({k: self.env[k] for k in ("ROS_MASTER_URI", "ROS_HOSTNAME", "ROS_HOME",
-                                                     "ROS_LOG_DIR")})  # fmt: skip
-        self.roscore = self.start(["roscore", "-p", str(port)], "roscore")
-        import rosgraph
-
-        deadline = time.monotonic() + 60.0
-        while not rosgraph.is_master_online():
-            if self.roscore.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f"roscore did not start: {self.log('roscore')}")
-            time.sleep(0.1)
+        super().__init__(folder)
         import rospy
 
         rospy.set_param("/use_sim_time", True)
         rospy.init_node("curvitrack_test", disable_signals=True)
         self.rospy = rospy
-
-    def start(self, argv: list[str], name: str, env: dict | None = None) -> subprocess.Popen:
-        with open(self.folder / f"{name}.out", "w") as out:  # the child keeps its own copy
-            return subprocess.Popen(
-                argv,
-                env=self.env | (env or {}),
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                start_new_session=True,
-            )
-
-    def log(self, name: str) -> str:
-        path = self.folder / f"{name}.out"
-        return path.read_text()[-3000:] if path.exists() else ""
 
     def autopilot(self, name: str, **params) -> subprocess.Popen:
         """Start ``curvitrack-ros`` as node ``name`` with private parameters."""
@@ -108,7 +56,7 @@ class RosSession:
 
     def close(self) -> None:
         self.rospy.signal_shutdown("tests done")
-        stop(self.roscore)
+        self.stop()
 
 
 class NodeClient:
@@ -194,6 +142,8 @@ class NodeClient:
 def ros_session_fixture(tmp_path_factory):
     """The body of a session fixture: a roscore and the test node, or a skip with the reason."""
     reason = ros_missing()
+    if reason and os.environ.get("CURVITRACK_REQUIRE_ROS"):  # .ci/run: ROS is installed there
+        pytest.fail(f"CURVITRACK_REQUIRE_ROS is set but {reason}")
     if reason:
         pytest.skip(f"ROS tests skipped: {reason}")
     session = RosSession(tmp_path_factory.mktemp("ros"))

@@ -9,18 +9,18 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
 from tests.ros_harness import BIN, NodeClient, ros_session_fixture, stop
 
 from curvitrack.control.autopilot import Autopilot
-from curvitrack.geometry import quaternion_from_euler_zyx
 from curvitrack.prediction.measurements import PoseMeasurement
-from curvitrack.ros.convert import OdometryState, deck_measurement, odometry_fields
+from curvitrack.ros.convert import OdometryState, deck_measurement, fill_odometry, fill_pose
 from curvitrack.ros.node import LAUNCH_FOLDER as LAUNCH
 from curvitrack.ros.node import autopilot_config
+from curvitrack.ros.recording import Tick, record_chase
 
 T0_NS = 10_000_000_000  # the replay's clock starts at 10 s (0 is "no clock" to ROS)
 RATE = 20.0  # the chase's control rate
@@ -32,41 +32,10 @@ def ros(tmp_path_factory):
     yield from ros_session_fixture(tmp_path_factory)
 
 
-@dataclass
-class Tick:
-    """One tick of a recorded chase: the UAV's state for its odometry, the marker poses."""
-
-    t: float
-    position: np.ndarray
-    rotation: np.ndarray
-    velocity: np.ndarray
-    body_rates: np.ndarray
-    poses: list[PoseMeasurement] = field(default_factory=list)
-
-
 @pytest.fixture(scope="module")
 def recorded_chase() -> list[Tick]:
     """A chase of the study's vehicle (landing at 2.5 s), flown by the offline Autopilot."""
-    from curvitrack.sim.chase_world import ChaseWorld
-    from curvitrack.sim.sensor_suite import SensorSuite
-    from curvitrack.studies.chase_study import ChaseStudyConfig
-
-    config = ChaseStudyConfig().chase_config(landing_time=2.5)
-    autopilot = Autopilot(config.autopilot_config("curvitrack"))
-    world, sensors = ChaseWorld(config, 3), SensorSuite(config, 3)
-    ticks, pending = [], []
-    for k in range(round(6.0 / config.vessel_sim.dt)):
-        pending += [m for m in sensors.poll(world) if type(m) is PoseMeasurement]
-        if k % config.control_every == 0:
-            if abs(world.t - 2.5) < 1e-9:
-                autopilot.request_landing()
-            q = world.uav_state
-            ticks.append(Tick(world.t, q.position, q.rotation, q.velocity, q.body_rates, pending))
-            command = autopilot.tick(world.t, world.uav.mpc_state(), pending)
-            world.command(world.t, command.velocity, command.heading_rate)
-            pending = []
-        assert world.advance((k + 1) * config.vessel_sim.dt) is None
-    return ticks
+    return record_chase(6.0, 2.5, 3)
 
 
 def _stamp(rospy, seconds: float):
@@ -76,28 +45,13 @@ def _stamp(rospy, seconds: float):
 def _pose_msg(rospy, m: PoseMeasurement, frame: str = "world"):
     from geometry_msgs.msg import PoseStamped
 
-    msg = PoseStamped()
-    msg.header.stamp, msg.header.frame_id = _stamp(rospy, T0_NS / 1e9 + m.t), frame
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = m.x, m.y, m.z
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = quaternion_from_euler_zyx(0.0, 0.0, m.heading)
-    return msg
+    return fill_pose(PoseStamped(), _stamp(rospy, T0_NS / 1e9 + m.t), frame, m)
 
 
 def _odom_msg(rospy, tick: Tick, ns: int):
     from nav_msgs.msg import Odometry
 
-    q, v, w = odometry_fields(tick.position, tick.rotation, tick.velocity, tick.body_rates)
-    msg = Odometry()
-    msg.header.stamp, msg.header.frame_id = rospy.Time(nsecs=ns), "world"
-    p = msg.pose.pose.position
-    p.x, p.y, p.z = (float(c) for c in tick.position)
-    o = msg.pose.pose.orientation
-    o.x, o.y, o.z, o.w = q
-    (lin, ang) = msg.twist.twist.linear, msg.twist.twist.angular
-    lin.x, lin.y, lin.z = v
-    ang.x, ang.y, ang.z = w
-    return msg
+    return fill_odometry(Odometry(), rospy.Time(nsecs=ns), "world", tick)
 
 
 @dataclass

@@ -98,6 +98,29 @@ class OdometryState:
         return state if np.all(np.isfinite(state)) else None
 
 
+def fill_pose(msg: Any, stamp: Any, frame_id: str, pose: PoseMeasurement) -> Any:
+    """Fill a ``PoseStamped`` with a deck pose (level: roll and pitch 0) and return it."""
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    p, o = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z = pose.x, pose.y, pose.z
+    o.x, o.y, o.z, o.w = quaternion_from_euler_zyx(0.0, 0.0, pose.heading)
+    return msg
+
+
+def fill_odometry(msg: Any, stamp: Any, frame_id: str, quad: Any) -> Any:
+    """Fill a ``nav_msgs/Odometry`` with a quadrotor state (``position``, ``rotation`` body to
+    world, world ``velocity``, ``body_rates``) and return it; child frame ``uav``."""
+    q, v, w = odometry_fields(quad.position, quad.rotation, quad.velocity, quad.body_rates)
+    msg.header.stamp, msg.header.frame_id, msg.child_frame_id = stamp, frame_id, "uav"
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z = (float(c) for c in quad.position)
+    o.x, o.y, o.z, o.w = q
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z = v
+    ang.x, ang.y, ang.z = w
+    return msg
+
+
 def odometry_fields(
     position: NDArray[np.float64],
     rotation: NDArray[np.float64],

@@ -19,7 +19,8 @@ from __future__ import annotations
 import json
 import math
 import threading
-from collections import Counter
+import time
+from collections import Counter, deque
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +40,8 @@ DEFAULT_RATE_HZ = 50.0
 DEFAULT_FRAME = "world"
 #: no odometry for this long [s]: zero velocity (the issue's safety rule)
 DEFAULT_ODOM_TIMEOUT = 0.2
+#: wall-time samples kept for ~timing
+TIMING_SAMPLES = 100_000
 #: the forecast and the MPC's plan are published at this rate [Hz] (for rviz / Foxglove; at
 #: every tick they would cost the command's latency)
 DEFAULT_PATH_RATE_HZ = 10.0
@@ -95,6 +98,11 @@ class AutopilotNode:
         self.path_every = max(1, round(rate / path_rate)) if path_rate > 0 else 0
         self._lock = threading.Lock()
         self._pending: list = []
+        self._pending_wall: list[float] = []  # perf_counter at each pending pose's arrival [s]
+        #: wall time [s] from each pose's arrival to the published command that used it, and of
+        #: each tick from its start to its command (the ~timing service; bench ros)
+        self.latencies: deque[float] = deque(maxlen=TIMING_SAMPLES)
+        self.tick_times: deque[float] = deque(maxlen=TIMING_SAMPLES)
         self._odometry = OdometryState()
         self._state: np.ndarray | None = None
         self._state_arrival_ns: int | None = None
@@ -112,13 +120,14 @@ class AutopilotNode:
         rospy.Service("~land", Trigger, self._on_land)
         rospy.Service("~abort", Trigger, self._on_abort)
         rospy.Service("~stats", Trigger, self._on_stats)
+        rospy.Service("~timing", Trigger, self._on_timing)
 
     # ----------------------------------------------------------------- inputs
     def _now(self) -> float:
         return stamp_seconds(self.rospy.get_rostime())
 
     def _on_deck_pose(self, msg: Any) -> None:
-        arrival = self._now()
+        wall, arrival = time.perf_counter(), self._now()
         measurement = deck_measurement(msg, arrival)
         with self._lock:
             if msg.header.frame_id != self.frame_id:
@@ -128,6 +137,7 @@ class AutopilotNode:
             else:
                 self.received["deck_pose"] += 1
                 self._pending.append(measurement)
+                self._pending_wall.append(wall)
 
     def _on_odometry(self, msg: Any) -> None:
         arrival_ns = self.rospy.get_rostime().to_nsec()
@@ -168,6 +178,11 @@ class AutopilotNode:
     def _on_stats(self, _request: Any) -> Any:
         return self._trigger_response(success=True, message=json.dumps(self.stats()))
 
+    def _on_timing(self, _request: Any) -> Any:
+        with self._lock:
+            timing = {"latency_s": list(self.latencies), "tick_s": list(self.tick_times)}
+        return self._trigger_response(success=True, message=json.dumps(timing))
+
     # ----------------------------------------------------------------- the loop
     def spin(self) -> None:
         """Tick on the multiples of the period on the ROS clock until shutdown."""
@@ -190,7 +205,7 @@ class AutopilotNode:
     def tick(self, stamp: Any) -> Command | None:
         """One tick at ROS time ``stamp``: the Autopilot's command, or zero velocity without
         fresh odometry; published on ``~cmd_vel`` and ``~mode``."""
-        t = stamp_seconds(stamp)
+        t, start, arrivals = stamp_seconds(stamp), time.perf_counter(), []
         with self._lock:
             self.ticks += 1
             arrival_ns = self._state_arrival_ns
@@ -200,6 +215,7 @@ class AutopilotNode:
                 reason = f"no odometry for {age_ns / NSEC_PER_SEC:.2f} s: zero velocity"
             else:
                 batch, self._pending = self._pending, []
+                arrivals, self._pending_wall = self._pending_wall, []
                 try:
                     command = self.autopilot.tick(t, self._state, batch)
                 except InputError as error:  # nothing applied; said on ~mode
@@ -208,6 +224,10 @@ class AutopilotNode:
             self.last_command = command
         velocity, rate = (np.zeros(3), 0.0) if command is None else self._finite(command)
         self._publish_command(stamp, velocity, rate)
+        done = time.perf_counter()
+        with self._lock:
+            self.tick_times.append(done - start)
+            self.latencies.extend(done - arrival for arrival in arrivals)
         mode = reason if command is None else command.mode.value
         if command is not None and command.phase is not None:
             mode = f"{mode}:{command.phase.value}"

@@ -29,7 +29,7 @@ import numpy as np
 
 from curvitrack.errors import InputError
 from curvitrack.prediction.measurements import PoseMeasurement
-from curvitrack.ros.convert import NSEC_PER_SEC, odometry_fields
+from curvitrack.ros.convert import NSEC_PER_SEC, fill_odometry, fill_pose
 from curvitrack.sim.chase_config import ChaseConfig, check_chase
 from curvitrack.sim.chase_world import ChaseWorld, Contact
 from curvitrack.sim.sensor_suite import SensorSuite
@@ -119,30 +119,6 @@ class SimNode:
     def _stamp(self, t: float):
         return self.rospy.Time(nsecs=round((START_TIME + t) * NSEC_PER_SEC))
 
-    def _publish_pose(self, m: PoseMeasurement) -> None:
-        from curvitrack.geometry import quaternion_from_euler_zyx
-
-        msg = self._types["pose"]()
-        msg.header.stamp, msg.header.frame_id = self._stamp(m.t), self.frame_id
-        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = m.x, m.y, m.z
-        o = msg.pose.orientation
-        o.x, o.y, o.z, o.w = quaternion_from_euler_zyx(0.0, 0.0, m.heading)
-        self.pose_pub.publish(msg)
-
-    def _publish_odometry(self, stamp) -> None:
-        quad = self.world.uav_state
-        q, v, w = odometry_fields(quad.position, quad.rotation, quad.velocity, quad.body_rates)
-        msg = self._types["odom"]()
-        msg.header.stamp, msg.header.frame_id, msg.child_frame_id = stamp, self.frame_id, "uav"
-        p = msg.pose.pose.position
-        p.x, p.y, p.z = (float(c) for c in quad.position)
-        o = msg.pose.pose.orientation
-        o.x, o.y, o.z, o.w = q
-        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
-        lin.x, lin.y, lin.z = v
-        ang.x, ang.y, ang.z = w
-        self.odom_pub.publish(msg)
-
     def wait_for_autopilot(self, timeout: float) -> None:
         """Advance the clock before the start until the autopilot is connected both ways and has
         sent a command (its zero-velocity one: no odometry yet); a command sent before our
@@ -187,8 +163,10 @@ class SimNode:
             stamp = self._stamp(world.t)
             for m in self.sensors.poll(world):
                 if type(m) is PoseMeasurement and m.sensor == "apriltag":
-                    self._publish_pose(m)
-            self._publish_odometry(stamp)
+                    msg = self._types["pose"]()
+                    self.pose_pub.publish(fill_pose(msg, self._stamp(m.t), self.frame_id, m))
+            odometry = fill_odometry(self._types["odom"](), stamp, self.frame_id, world.uav_state)
+            self.odom_pub.publish(odometry)
             if not landing_requested and world.t >= c.landing_time:
                 self.rospy.ServiceProxy(self.land_service, _trigger())()
                 landing_requested = True
