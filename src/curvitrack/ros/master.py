@@ -62,7 +62,9 @@ class RosCore:
 
     def start(self, argv: list[str], name: str, env: dict | None = None) -> subprocess.Popen:
         """Start a process in its own session, output to ``folder/NAME.out``."""
-        with open(self.folder / f"{name}.out", "w") as out:  # the child keeps its own copy
+        flags = os.O_WRONLY | os.O_CREAT | os.O_TRUNC  # a log for us, not a user's output
+        out = os.open(self.folder / f"{name}.out", flags, 0o644)
+        try:
             return subprocess.Popen(
                 argv,
                 env=self.env | (env or {}),
@@ -70,6 +72,8 @@ class RosCore:
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
             )
+        finally:
+            os.close(out)  # the child keeps its own copy
 
     def log(self, name: str) -> str:
         """The end of a started process's output."""
