@@ -130,3 +130,21 @@ def test_quaternion_yaw_inverts_the_zyx_angles(angles):
     assert math.isclose(sum(v * v for v in q), 1.0)
     assert yaw_from_quaternion(*q) == pytest.approx(angles[2], abs=1e-12)
     assert yaw_from_quaternion(*(2.0 * v for v in q)) == pytest.approx(angles[2], abs=1e-12)
+
+
+def test_ros_own_rosbag_reads_the_simulated_bag(tmp_path):
+    """ROS 1's rosbag (Debian's python3-rosbag; skipped without it) reads what we wrote."""
+    rosbag = pytest.importorskip("rosbag", reason="ROS 1's rosbag is not importable")
+    bag = tmp_path / "run.bag"
+    assert _simulate(tmp_path / "run", bag) == 0
+    original = read_pose_log(tmp_path / "run" / "apriltag.csv")
+    with rosbag.Bag(str(bag)) as reader:
+        info = reader.get_type_and_topic_info().topics
+        assert info["/truth"].msg_type == "nav_msgs/Odometry"
+        assert info["/apriltag/deck_pose"].msg_type == "geometry_msgs/PoseStamped"
+        poses = [msg for _, msg, _ in reader.read_messages(topics=["/apriltag/deck_pose"])]
+    assert len(poses) == len(original)
+    for msg, t, x in zip(poses, original.t, original.x, strict=True):
+        assert msg.header.stamp.to_sec() == pytest.approx(t, rel=1e-9, abs=1e-9)
+        assert msg.pose.position.x == pytest.approx(x, rel=1e-9, abs=1e-12)  # CSV: 10 digits
+        assert msg.header.frame_id == "world"
