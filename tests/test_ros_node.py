@@ -187,3 +187,14 @@ def test_closed_loop_over_ros_lands_in_calm_water_at_3_m_s(ros):
     assert summary["outcome"] == "success", (summary, ros.log("roslaunch"))
     assert summary["offset_m"] < 0.5 and summary["commands"] > 100
     assert summary["simulated_s"] < 3 + 30  # within the study's landing budget
+
+
+def test_autopilot_launch_resolves_the_node_and_its_remaps(ros):
+    import subprocess
+
+    env = ros.env | {"PATH": f"{BIN}:{os.environ['PATH']}", "ROS_PACKAGE_PATH": str(LAUNCH)}
+    argv = ["roslaunch", "--args", "/curvitrack", "curvitrack", "autopilot.launch"]
+    argv += ["config:=x.toml", "cmd_vel:=/uav1/mavros/setpoint_velocity/cmd_vel"]
+    out = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=120, check=True)
+    assert str(LAUNCH / "bin" / "autopilot") in out.stdout
+    assert "~cmd_vel:=/uav1/mavros/setpoint_velocity/cmd_vel" in out.stdout
