@@ -114,7 +114,7 @@ class NodeClient:
     def set_clock(self, ns: int) -> None:
         """Publish the clock and wait until the node's clock shows it."""
         self.clock.publish(self._clock_type(clock=self.rospy.Time(nsecs=ns)))
-        self.wait_for(lambda s: round(s["now"] * 1e9) >= ns, f"clock {ns} ns")
+        self.wait_for(lambda s: round(s["now"] * 1e9) == ns, f"clock {ns} ns")  # only we publish it
 
     def wait_for(self, ready, what: str, timeout: float = 30.0) -> dict:
         deadline = time.monotonic() + timeout

@@ -198,3 +198,24 @@ def test_autopilot_launch_resolves_the_node_and_its_remaps(ros):
     out = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=120, check=True)
     assert str(LAUNCH / "bin" / "autopilot") in out.stdout
     assert "~cmd_vel:=/uav1/mavros/setpoint_velocity/cmd_vel" in out.stdout
+
+
+def test_a_clock_that_jumps_back_restarts_the_autopilot(ros, recorded_chase):
+    """A looped bag: the node starts a new flight instead of refusing every later tick."""
+    process = ros.autopilot("ap_loop", rate=RATE, chase_config="''")
+    try:
+        client = NodeClient(ros, "ap_loop")
+        rospy = ros.rospy
+        for start_ns in (T0_NS, T0_NS - 2_000_000_000):  # the second run starts 2 s earlier
+            client.set_clock(start_ns - PERIOD_NS)
+            for k, tick in enumerate(recorded_chase[:10]):
+                tick_ns = start_ns + k * PERIOD_NS
+                client.odom.publish(_odom_msg(rospy, tick, tick_ns))
+                client.set_clock(tick_ns)
+                got = client.command_at(tick_ns)
+            assert np.any(_vector(got) != 0.0)  # flying again: fresh odometry, a real command
+        stats = client.stats()
+        assert stats["dropped"] == {"clock jumped back": 1} and "tick refused" not in stats
+        client.close()
+    finally:
+        stop(process)

@@ -195,12 +195,25 @@ class AutopilotNode:
         next_ns = -(-now_ns // self.period_ns) * self.period_ns
         while not rospy.is_shutdown():
             now_ns = rospy.get_rostime().to_nsec()
+            if now_ns < next_ns - self.period_ns:  # the clock jumped back (a looped bag)
+                self.restart()
+                next_ns = -(-now_ns // self.period_ns) * self.period_ns
             if now_ns < next_ns:
                 with condition:  # notified on /clock; a timed wait on the wall clock
                     condition.wait(min((next_ns - now_ns) / NSEC_PER_SEC, 0.01))
                 continue
             self.tick(rospy.Time(nsecs=now_ns))
             next_ns = (now_ns // self.period_ns + 1) * self.period_ns
+
+    def restart(self) -> None:
+        """A new flight: the clock went back, so the Autopilot, its inputs and the odometry
+        start over (``Autopilot.reset``); counted in ``~stats`` as ``clock jumped back``."""
+        with self._lock:
+            self.autopilot.reset()
+            self._pending, self._pending_wall = [], []
+            self._odometry = OdometryState()
+            self._state, self._state_arrival_ns = None, None
+            self.dropped["clock jumped back"] += 1
 
     def tick(self, stamp: Any) -> Command | None:
         """One tick at ROS time ``stamp``: the Autopilot's command, or zero velocity without
