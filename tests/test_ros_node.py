@@ -1,0 +1,221 @@
+"""The curvitrack-ros node against a real roscore (skipped without ROS: tests/ros_harness.py).
+
+A simulated chase is replayed through the node's topics on a deterministic /clock; every
+command must equal the offline Autopilot's on the same inputs to 1e-9.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from tests.ros_harness import BIN, NodeClient, ros_session_fixture, stop
+
+from curvitrack.control.autopilot import Autopilot
+from curvitrack.prediction.measurements import PoseMeasurement
+from curvitrack.ros.convert import OdometryState, deck_measurement, fill_odometry, fill_pose
+from curvitrack.ros.node import LAUNCH_FOLDER as LAUNCH
+from curvitrack.ros.node import autopilot_config
+from curvitrack.ros.recording import Tick, record_chase
+
+T0_NS = 10_000_000_000  # the replay's clock starts at 10 s (0 is "no clock" to ROS)
+RATE = 20.0  # the chase's control rate
+PERIOD_NS = 50_000_000
+
+
+@pytest.fixture(scope="module")
+def ros(tmp_path_factory):
+    yield from ros_session_fixture(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def recorded_chase() -> list[Tick]:
+    """A chase of the study's vehicle (landing at 2.5 s), flown by the offline Autopilot."""
+    return record_chase(6.0, 2.5, 3)
+
+
+def _stamp(rospy, seconds: float):
+    return rospy.Time(nsecs=round(seconds * 1e9))
+
+
+def _pose_msg(rospy, m: PoseMeasurement, frame: str = "world"):
+    from geometry_msgs.msg import PoseStamped
+
+    return fill_pose(PoseStamped(), _stamp(rospy, T0_NS / 1e9 + m.t), frame, m)
+
+
+def _odom_msg(rospy, tick: Tick, ns: int):
+    from nav_msgs.msg import Odometry
+
+    return fill_odometry(Odometry(), rospy.Time(nsecs=ns), "world", tick)
+
+
+@dataclass
+class Replay:
+    """What to do during a replay (tick indices)."""
+
+    land_at: int = 50
+    abort_at: int | None = None
+    gap: tuple[float, float] | None = None  # marker poses stamped in [a, b) s are withheld
+    garbage_at: tuple[int, ...] = ()  # a NaN pose and a pose in frame "map" at these ticks
+    odom_until: int | None = None  # no odometry after this tick
+
+
+def replay(ros, ticks: list[Tick], plan: Replay, name: str):
+    """Replay ``ticks`` into a fresh node; return (node commands, reference commands, stats,
+    modes)."""
+    rospy = ros.rospy
+    process = ros.autopilot(name, rate=RATE, chase_config="''")
+    try:
+        client = NodeClient(ros, name)
+        reference = Autopilot(autopilot_config("", ""))
+        odometry = OdometryState()
+        clock_ns = T0_NS - PERIOD_NS
+        client.set_clock(clock_ns)
+        sent, odom_arrival_ns, state = 0, None, None
+        results = []
+        for k, tick in enumerate(ticks):
+            tick_ns = T0_NS + k * PERIOD_NS
+            batch = []
+            for m in tick.poses:
+                if plan.gap and plan.gap[0] <= m.t < plan.gap[1]:
+                    continue
+                msg = _pose_msg(rospy, m)
+                client.deck.publish(msg)
+                batch.append(deck_measurement(msg, clock_ns / 1e9))
+            if k in plan.garbage_at:
+                nan = PoseMeasurement(tick.t, math.nan, 0.0, 0.0, 0.0)
+                client.deck.publish(_pose_msg(rospy, nan))
+                client.deck.publish(_pose_msg(rospy, tick.poses[0] if tick.poses else nan, "map"))
+                sent += 2
+            if plan.odom_until is None or k <= plan.odom_until:
+                msg = _odom_msg(rospy, tick, tick_ns)
+                client.odom.publish(msg)
+                state, odom_arrival_ns = odometry.update(msg), clock_ns
+                sent += 1
+            sent += len(batch)
+            client.wait_for(
+                lambda stats, n=sent: (
+                    sum(stats["received"].values()) + sum(stats["dropped"].values()) == n
+                ),
+                f"tick {k}'s messages",
+            )
+            if k == plan.land_at:
+                client.call("land")
+                reference.request_landing()
+            if k == plan.abort_at:
+                client.call("abort")
+                reference.abort()
+            client.set_clock(tick_ns)
+            clock_ns = tick_ns
+            got = client.command_at(tick_ns)
+            fresh = tick_ns - odom_arrival_ns <= 200_000_000  # the node's odometry timeout
+            expected = reference.tick(tick_ns / 1e9, state, batch) if fresh else None
+            results.append((tick_ns, got, expected))
+        stats, modes = client.stats(), list(client.modes)
+        client.close()
+        return results, stats, modes
+    finally:
+        stop(process)
+        print(ros.log(name)[-2000:])
+
+
+def _vector(msg) -> np.ndarray:
+    v, w = msg.twist.linear, msg.twist.angular
+    return np.array([v.x, v.y, v.z, w.x, w.y, w.z])
+
+
+def test_replay_equals_the_offline_autopilot_and_safety_rules(ros, recorded_chase):
+    """Landing at tick 50 (2.5 s), the marker withheld over [4.0, 4.8) s, garbage at three
+    ticks, odometry lost after tick 105 (5.25 s)."""
+    plan = Replay(gap=(4.0, 4.8), garbage_at=(10, 60, 90), odom_until=105)
+    results, stats, modes = replay(ros, recorded_chase, plan, "ap_replay")
+    compared = 0
+    for tick_ns, got, expected in results:
+        assert got.header.stamp.to_nsec() == tick_ns and got.header.frame_id == "world"
+        assert np.all(np.isfinite(_vector(got)))
+        if expected is None:  # more than 0.2 s without odometry: zero velocity
+            assert np.all(_vector(got) == 0.0)
+            continue
+        vector = np.array([*expected.velocity, 0.0, 0.0, expected.heading_rate])
+        np.testing.assert_allclose(_vector(got), vector, rtol=0, atol=1e-9)
+        compared += 1
+    assert compared == plan.odom_until + 1 + 3  # odometry 0.05-0.2 s old is still used
+    assert len(results) > compared
+    assert any(m.startswith("no odometry for") for m in modes[-3:]), modes[-3:]
+    assert stats["dropped"] == {"deck_pose non-finite": 3, "deck_pose frame 'map'": 3}
+    # the lost marker: landing before the gap, abort 0.5 s after the last pose before it
+    references = {tick_ns: expected for tick_ns, _, expected in results if expected is not None}
+    mode_at = {(ns - T0_NS) / 1e9: c.mode.value for ns, c in references.items()}
+    assert mode_at[3.95] == "landing"
+    last_seen = max(m.t for tick in recorded_chase for m in tick.poses if m.t < 4.0)
+    aborted = min(t for t, mode in mode_at.items() if t > 4.0 and mode == "abort")
+    assert 0.5 < aborted - last_seen <= 0.5 + 2 / RATE
+    assert "abort" in modes
+
+
+def test_land_and_abort_services(ros, recorded_chase):
+    plan = Replay(land_at=20, abort_at=60)
+    results, stats, modes = replay(ros, recorded_chase[:70], plan, "ap_services")
+    for _, got, expected in results:
+        vector = np.array([*expected.velocity, 0.0, 0.0, expected.heading_rate])
+        np.testing.assert_allclose(_vector(got), vector, rtol=0, atol=1e-9)
+    commands = [expected for _, _, expected in results]
+    assert commands[59].mode.value == "landing" and commands[60].mode.value != "landing"
+    assert [e.detail for e in commands[60].events if e.kind == "abort"] == ["abort requested"]
+    assert sum("abort: abort requested" in mode for mode in modes) == 1, modes[55:65]
+    assert stats["dropped"] == {} and stats["ticks"] >= 70
+
+
+def test_closed_loop_over_ros_lands_in_calm_water_at_3_m_s(ros):
+    """roslaunch chase.launch: sim-ros + curvitrack-ros in lock-step on the simulated clock, the
+    study's mission (triangle, `fast` WAM-V at 3 m/s, the UAV following), calm water."""
+    env = {"PATH": f"{BIN}:{os.environ['PATH']}", "ROS_PACKAGE_PATH": str(LAUNCH)}
+    argv = ["roslaunch", "curvitrack", "chase.launch", "sea_state:=calm", "speed:=3"]
+    argv += ["landing_time:=3", "real_time_factor:=0"]
+    launch = ros.start(argv, "roslaunch", env)
+    try:
+        assert launch.wait(timeout=900) == 0, ros.log("roslaunch")
+    finally:
+        stop(launch)
+    lines = [line for line in ros.log("roslaunch").splitlines() if line.startswith('{"outcome')]
+    summary = json.loads(lines[-1])
+    assert summary["outcome"] == "success", (summary, ros.log("roslaunch"))
+    assert summary["offset_m"] < 0.5 and summary["commands"] > 100
+    assert summary["simulated_s"] < 3 + 30  # within the study's landing budget
+
+
+def test_autopilot_launch_resolves_the_node_and_its_remaps(ros):
+    import subprocess
+
+    env = ros.env | {"PATH": f"{BIN}:{os.environ['PATH']}", "ROS_PACKAGE_PATH": str(LAUNCH)}
+    argv = ["roslaunch", "--args", "/curvitrack", "curvitrack", "autopilot.launch"]
+    argv += ["config:=x.toml", "cmd_vel:=/uav1/mavros/setpoint_velocity/cmd_vel"]
+    out = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=120, check=True)
+    assert str(LAUNCH / "bin" / "autopilot") in out.stdout
+    assert "~cmd_vel:=/uav1/mavros/setpoint_velocity/cmd_vel" in out.stdout
+
+
+def test_a_clock_that_jumps_back_restarts_the_autopilot(ros, recorded_chase):
+    """A looped bag: the node starts a new flight instead of refusing every later tick."""
+    process = ros.autopilot("ap_loop", rate=RATE, chase_config="''")
+    try:
+        client = NodeClient(ros, "ap_loop")
+        rospy = ros.rospy
+        for start_ns in (T0_NS, T0_NS - 2_000_000_000):  # the second run starts 2 s earlier
+            client.set_clock(start_ns - PERIOD_NS)
+            for k, tick in enumerate(recorded_chase[:10]):
+                tick_ns = start_ns + k * PERIOD_NS
+                client.odom.publish(_odom_msg(rospy, tick, tick_ns))
+                client.set_clock(tick_ns)
+                got = client.command_at(tick_ns)
+            assert np.any(_vector(got) != 0.0)  # flying again: fresh odometry, a real command
+        stats = client.stats()
+        assert stats["dropped"] == {"clock jumped back": 1} and "tick refused" not in stats
+        client.close()
+    finally:
+        stop(process)
