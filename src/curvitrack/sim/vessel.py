@@ -136,69 +136,25 @@ class VesselModel:
         if not dt > 0.0:
             raise InputError(f"dt must be > 0, got {dt}")
         cl, cr, steer = self._clip_command(command)
-        dx_, dy_, dn_, cx_, cy_ = disturbance
         x, y, psi, u, v, r, fl, fr = state
         if self._lag <= 0.0:
             fl, fr = cl, cr
         f = self._rates
         h = 0.5 * dt
-        a1, b1, c1, d1, e1, g1, p1, q1 = f(
-            x, y, psi, u, v, r, fl, fr, cl, cr, steer, dx_, dy_, dn_, cx_, cy_
-        )
+        held = (cl, cr, steer, *disturbance)  # inputs held over the step
+        a1, b1, c1, d1, e1, g1, p1, q1 = f(x, y, psi, u, v, r, fl, fr, *held)
         a2, b2, c2, d2, e2, g2, p2, q2 = f(
-            x + h * a1,
-            y + h * b1,
-            psi + h * c1,
-            u + h * d1,
-            v + h * e1,
-            r + h * g1,
-            fl + h * p1,
-            fr + h * q1,
-            cl,
-            cr,
-            steer,
-            dx_,
-            dy_,
-            dn_,
-            cx_,
-            cy_,
-        )
+            x + h * a1, y + h * b1, psi + h * c1, u + h * d1, v + h * e1, r + h * g1,
+            fl + h * p1, fr + h * q1, *held,
+        )  # fmt: skip
         a3, b3, c3, d3, e3, g3, p3, q3 = f(
-            x + h * a2,
-            y + h * b2,
-            psi + h * c2,
-            u + h * d2,
-            v + h * e2,
-            r + h * g2,
-            fl + h * p2,
-            fr + h * q2,
-            cl,
-            cr,
-            steer,
-            dx_,
-            dy_,
-            dn_,
-            cx_,
-            cy_,
-        )
+            x + h * a2, y + h * b2, psi + h * c2, u + h * d2, v + h * e2, r + h * g2,
+            fl + h * p2, fr + h * q2, *held,
+        )  # fmt: skip
         a4, b4, c4, d4, e4, g4, p4, q4 = f(
-            x + dt * a3,
-            y + dt * b3,
-            psi + dt * c3,
-            u + dt * d3,
-            v + dt * e3,
-            r + dt * g3,
-            fl + dt * p3,
-            fr + dt * q3,
-            cl,
-            cr,
-            steer,
-            dx_,
-            dy_,
-            dn_,
-            cx_,
-            cy_,
-        )
+            x + dt * a3, y + dt * b3, psi + dt * c3, u + dt * d3, v + dt * e3, r + dt * g3,
+            fl + dt * p3, fr + dt * q3, *held,
+        )  # fmt: skip
         w = dt / 6.0
         return VesselState(
             x + w * (a1 + 2.0 * (a2 + a3) + a4),
