@@ -6,7 +6,7 @@ median of several seeded runs (simulated seconds per wall second, and per CPU se
 process: steadier on a shared machine), and the median MPC solve time of one run. ``--json``
 prints ``{"real_time_factor": r, ...}``.
 
-``--baseline SRC`` times another source tree (e.g. ``/work/main/src``, a clean checkout of main)
+``--baseline SRC`` times another source tree (e.g. ``../main/src``, a clean checkout of main)
 beside this one in the same run: every timed run is a fresh process (a short warm-up chase, then
 the timed one), the two trees take turns with the same seeds, and the medians and their ratios
 are printed. The runs' median follow distances are printed too: equal numbers say the two trees
