@@ -112,11 +112,24 @@ def track_deck(
     ref[:, S.HEADING_RATE] = forecast.heading_rate
     if n > 1:
         rates = np.stack((forecast.vx, forecast.vy, forecast.vz, forecast.heading_rate), axis=1)
-        ref[:, [S.AX, S.AY, S.AZ, S.HEADING_ACC]] = np.gradient(rates, forecast.t, axis=0)
+        ref[:, [S.AX, S.AY, S.AZ, S.HEADING_ACC]] = _differentiate(rates, forecast.t)
     return ref
 
 
-def _profile_column(name: str, value: ArrayLike, n: int) -> Array:
+def _differentiate(values: Array, t: Array) -> Array:
+    """d values / dt (N, k) over the times ``t`` (N,) (N >= 2): central differences inside,
+    one-sided at the ends (what ``np.gradient`` gives for even steps, at a fraction of its cost)."""
+    out = np.empty_like(values)
+    out[1:-1] = (values[2:] - values[:-2]) / (t[2:] - t[:-2])[:, None]
+    out[0] = (values[1] - values[0]) / (t[1] - t[0])
+    out[-1] = (values[-1] - values[-2]) / (t[-1] - t[-2])
+    return out
+
+
+def _profile_column(name: str, value: ArrayLike, n: int) -> Array | float:
+    """``value`` as a finite float or an (n,) column."""
+    if isinstance(value, float | int) and math.isfinite(value):
+        return float(value)
     try:
         column = np.broadcast_to(np.asarray(value, dtype=float), (n,))
     except (TypeError, ValueError):

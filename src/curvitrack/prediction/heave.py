@@ -207,8 +207,9 @@ class HeavePredictor:
         times, values = np.array(self._recent).T
         residual = values - self._regressors(times) @ self._theta
         V = np.vander(times - self.t, order + 1, increasing=True)
-        coefficients, *_ = np.linalg.lstsq(V, residual, rcond=None)
-        variances = c.measurement_std**2 * np.diag(np.linalg.pinv(V.T @ V))
+        inverse = np.linalg.pinv(V.T @ V)  # (order + 1)^2: the normal equations' inverse
+        coefficients = inverse @ (V.T @ residual)
+        variances = c.measurement_std**2 * np.diag(inverse)
         # level and rate now, each shrunk by its signal-to-noise (r^2 / (r^2 + var))
         level, rate = (
             coefficients[k] ** 3 / (coefficients[k] ** 2 + variances[k]) if k <= order else 0.0
