@@ -341,6 +341,9 @@ def test_nothing_to_score_is_an_error_not_a_zero_mean(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------- Ctrl-C
+STORE_FILES = ("study.sqlite", "study.sqlite-wal", "study.sqlite-shm")
+
+
 def _children(pid: int) -> list[int]:
     """Child processes of ``pid`` (Linux /proc; empty elsewhere)."""
     found = []
@@ -385,7 +388,8 @@ def test_sigint_stops_the_chase_study_at_once(tmp_path):
             process.communicate()
     assert process.returncode == 130, err
     assert err.strip().splitlines() == ["interrupted: outputs are whole or not written"]
-    assert not out.exists() or not any(out.iterdir())
+    # nothing but the study store (finished attempts, the resume point) is left
+    assert not out.exists() or {p.name for p in out.iterdir()} <= set(STORE_FILES)
     for _ in range(100):  # the workers were ended too (no orphan goes on with its attempt)
         if not any(_running(pid) for pid in workers):
             break

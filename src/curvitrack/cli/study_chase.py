@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.study_options import engine_options
+
 _DEFAULT = click.core.ParameterSource.DEFAULT
 
 
@@ -30,7 +32,6 @@ def _parse_speeds(
 )
 @click.option("--attempts", type=int, default=50, show_default=True, help="Attempts per method.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Base seed (attempt i: +i).")
-@click.option("--workers", type=int, default=2, show_default=True, help="Parallel processes.")
 @click.option("--vessel", default="fast", show_default=True, help="Vessel preset.")
 @click.option("--speed", type=float, default=3.0, show_default=True, help="Vessel speed [m/s].")
 @click.option(
@@ -67,13 +68,13 @@ def _parse_speeds(
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
+@engine_options
 @click.pass_context
 def chase(
     ctx: click.Context,
     out: Path,
     attempts: int,
     seed: int,
-    workers: int,
     vessel: str,
     speed: float,
     speeds: tuple[float, ...] | None,
@@ -83,6 +84,9 @@ def chase(
     config_file: Path | None,
     as_json: bool,
     no_progress: bool,
+    workers: int | None,
+    scheduler: str | None,
+    restart: bool,
 ) -> None:
     """Triangle with 120 deg turns: the UAV follows and lands with CurviTrack vs the 12D LKF."""
     from curvitrack.configbase import build_config, merge_values, read_toml
@@ -94,9 +98,9 @@ def chase(
         table_markdown,
         write_outputs,
     )
+    from curvitrack.studies.engine import check_workers
 
-    if workers < 1:
-        raise InputError(f"--workers must be >= 1, got {workers}")
+    check_workers(workers, scheduler)
     check_output_folder(out)
     if speeds is not None and ctx.get_parameter_source("speed") is not _DEFAULT:
         raise InputError("give --speed or --speeds, not both")
@@ -121,10 +125,11 @@ def chase(
     config = build_config(
         ChaseStudyConfig, merge_values(merge_values(defaults, from_file), given), source=source
     )
+    engine = {"workers": workers, "scheduler": scheduler, "restart": restart}
     if speeds is not None:
-        _sweep(config, speeds, out, workers=workers, progress=not no_progress, as_json=as_json)
+        _sweep(config, speeds, out, engine, progress=not no_progress, as_json=as_json)
         return
-    result = run_chase_study(config, workers=workers, progress=not no_progress)
+    result = run_chase_study(config, out=out, progress=not no_progress, **engine)
     written = write_outputs(out, result)
     if as_json:
         click.echo(json.dumps(result.as_json(), indent=2))
@@ -135,7 +140,7 @@ def chase(
         click.echo(f"{name:>10}: {path}")
 
 
-def _sweep(config, speeds, out: Path, *, workers: int, progress: bool, as_json: bool) -> None:
+def _sweep(config, speeds, out: Path, engine: dict, *, progress: bool, as_json: bool) -> None:
     from curvitrack.studies.chase_sweep import (
         run_speed_sweep,
         sweep_json,
@@ -147,9 +152,7 @@ def _sweep(config, speeds, out: Path, *, workers: int, progress: bool, as_json: 
         if not as_json:
             click.echo(f"chase study at {speed:g} m/s ...", err=True)
 
-    points = run_speed_sweep(
-        config, speeds, out, workers=workers, progress=progress, announce=announce
-    )
+    points = run_speed_sweep(config, speeds, out, progress=progress, announce=announce, **engine)
     written = write_sweep_outputs(out, points)
     if as_json:
         click.echo(json.dumps(sweep_json(points), indent=2))

@@ -28,14 +28,10 @@ pooled over all attempts of a method.
 from __future__ import annotations
 
 import math
-import os
-import signal
-import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -49,7 +45,9 @@ from curvitrack.sim.chase_config import ChaseConfig, check_chase
 from curvitrack.sim.chase_log import ChaseResult
 from curvitrack.sim.closed_loop import run_chase
 from curvitrack.sim.sensors import sensor_rng
+from curvitrack.studies.engine import Attempt, Engine, engine_for
 from curvitrack.studies.statistics import share_within, wilson_interval
+from curvitrack.studies.store import open_store
 
 #: the paper's numbers (VRX + MRS simulation, "Chasing and Landing Results").
 PAPER = {
@@ -340,107 +338,82 @@ def check_study(config: ChaseStudyConfig) -> None:
         check_chase(config.chase_config(config.landing_window[1], method))
 
 
-def _job(args: tuple[ChaseStudyConfig, str, int, bool]):
-    return run_attempt(*args)
+def study_fields(config: ChaseStudyConfig) -> dict:
+    """The configuration the store keeps: everything but the number of attempts (attempt i is
+    the same whatever their number, so a study can be extended on the same --out)."""
+    fields = config.model_dump(mode="json")
+    del fields["attempts"]
+    return fields
 
 
-def _worker_init() -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it cancels and ends the workers),
-    and a worker whose parent is gone (ended at any moment, even by SIGKILL) exits."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    parent = os.getppid()
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
-
-
-@contextmanager
-def _sigint_as_flag() -> Iterator[threading.Event]:
-    """Ctrl-C sets a flag instead of raising wherever the main thread is: a KeyboardInterrupt
-    raised inside the pool's machinery (a future's or a queue's lock held) left the exit
-    waiting on that lock forever (about 1 interrupt in 10 under load). The loop checks the flag
-    between completed attempts and raises at that safe point."""
-    flag = threading.Event()
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-    previous = signal.signal(signal.SIGINT, lambda *_: flag.set())
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
+def attempts_of(config: ChaseStudyConfig, example_index: int = 0) -> list[Attempt]:
+    """The study's attempts, index-major (attempt ``example_index`` keeps its whole run); each
+    runs :func:`run_attempt` with ``config`` as the engine's shared data."""
+    return [
+        Attempt(
+            key=f"{config.speed:g}ms/{index:07d}/{method}",
+            function=run_attempt,
+            args=(method, index, index == example_index),
+            seed=config.seed + index,
+            method=method,
+            speed=config.speed,
+            rung=config.sea_state,
+        )
+        for index in range(config.attempts)
+        for method in config.methods
+    ]
 
 
-def _stop_pool(pool: ProcessPoolExecutor) -> None:
-    """Cancel the queued attempts and end the running ones, so that the study exits at once
-    (leaving a ``with ProcessPoolExecutor`` block waits for every queued attempt: the study
-    exited 27-47 s after Ctrl-C)."""
-    workers = list((getattr(pool, "_processes", None) or {}).values())  # shutdown forgets them
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in workers:
-        process.terminate()
+def describe(payload: tuple[AttemptRecord, ChaseResult | None]) -> tuple[str, dict]:
+    """The store's outcome and metrics columns of one attempt."""
+    record = payload[0]
+    metrics = {k: v for k, v in record.__dict__.items() if k != "turn_distances"}
+    metrics["turn_samples"] = len(record.turn_distances)
+    return record.outcome, metrics
 
 
 def run_chase_study(
     config: ChaseStudyConfig,
     *,
-    workers: int = 2,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    engine: Engine | None = None,
+    out: str | Path | None = None,
+    restart: bool = False,
     progress: bool = True,
     example_index: int = 0,
-    on_record: Callable[[AttemptRecord], None] | None = None,
 ) -> ChaseStudyResult:
-    """Run every attempt of every method in ``workers`` processes (tqdm bar if ``progress``).
+    """Run every attempt of every method on the study engine (:mod:`curvitrack.studies.engine`:
+    ``engine``, or one for ``workers`` / ``scheduler``), storing them in ``out``'s study store
+    (resumed if it holds attempts of this configuration; ``restart`` discards them).
 
-    The configs are checked (:func:`check_chase`) before any process starts; attempt
-    ``example_index`` of each method is kept whole for the example figure.
+    The configs are checked (:func:`check_chase`) before any attempt runs; attempt
+    ``example_index`` of each method is kept whole for the example figure. The table is built
+    from the store in attempt order: the same for any worker count, order or resume.
     """
-
-    from tqdm import tqdm
-
-    if workers < 1:
-        raise InputError(f"workers must be >= 1, got {workers}")
     if not 0 <= example_index < config.attempts:
         raise InputError(f"example_index must be in [0, {config.attempts}), got {example_index}")
     check_study(config)
     start = time.perf_counter()
-    jobs = [
-        (config, method, index, index == example_index)
-        for index in range(config.attempts)
-        for method in config.methods
-    ]
+    attempts = attempts_of(config, example_index)
+    with (
+        engine_for(engine, workers, scheduler) as runner,
+        open_store(out, study_fields(config), restart=restart) as store,
+    ):
+        payloads = runner.run(
+            attempts,
+            store,
+            describe,
+            desc=f"chase {config.speed:g} m/s",
+            progress=progress,
+            shared=config,
+        )
     records: dict[str, list[AttemptRecord]] = {m: [] for m in config.methods}
     examples: dict[str, ChaseResult] = {}
-    bar = tqdm(total=len(jobs), desc="chase attempts", unit="run", disable=not progress)
-    pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(jobs), os.cpu_count() or 1), initializer=_worker_init
-    )
-    try:
-        with _sigint_as_flag() as interrupted:
-            pending = {pool.submit(_job, job) for job in jobs}
-            while pending:
-                if interrupted.is_set():
-                    raise KeyboardInterrupt
-                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                for future in done:
-                    summary, run = future.result()
-                    records[summary.method].append(summary)
-                    if run is not None:
-                        examples[summary.method] = run
-                    if on_record is not None:
-                        on_record(summary)
-                    bar.update(1)
-    except BaseException:  # Ctrl-C or a failed attempt: stop now, not after every queued one
-        _stop_pool(pool)
-        raise
-    finally:
-        bar.close()
-    pool.shutdown()
-    for method in records:
-        records[method].sort(key=lambda r: r.index)
+    for summary, run in payloads:
+        records[summary.method].append(summary)
+        if run is not None:
+            examples[summary.method] = run
     summaries = {m: summarise(m, records[m]) for m in config.methods}
     return ChaseStudyResult(config, records, summaries, examples, time.perf_counter() - start)
 

@@ -26,6 +26,7 @@ from curvitrack.studies.chase_study import (
     success_rate,
     write_outputs,
 )
+from curvitrack.studies.engine import Engine, engine_for
 
 
 @dataclass(frozen=True)
@@ -60,26 +61,34 @@ def run_speed_sweep(
     speeds: Sequence[float],
     out_dir: str | Path,
     *,
-    workers: int = 2,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    engine: Engine | None = None,
+    restart: bool = False,
     progress: bool = True,
     announce=None,
 ) -> list[SweepPoint]:
     """Run ``config`` at each speed and write each study's outputs to :func:`speed_folder`.
 
     Every speed is checked (vessel and UAV limits, :func:`~curvitrack.studies.chase_study.
-    check_study`) before the first run. ``announce(speed)`` is called before each study.
+    check_study`) before the first run. ``announce(speed)`` is called before each study. All
+    speeds run on one engine (``engine``, or one for ``workers`` / ``scheduler``); each speed
+    has its own study store in its folder (resumed; ``restart`` discards them).
     """
     values = check_speeds(speeds)
     configs = [config.model_copy(update={"speed": v}) for v in values]
     for study in configs:
         check_study(study)
     points = []
-    for speed, study in zip(values, configs, strict=True):
-        if announce is not None:
-            announce(speed)
-        result = run_chase_study(study, workers=workers, progress=progress)
-        files = write_outputs(speed_folder(out_dir, speed), result)
-        points.append(SweepPoint(speed, result, files))
+    with engine_for(engine, workers, scheduler) as runner:
+        for speed, study in zip(values, configs, strict=True):
+            if announce is not None:
+                announce(speed)
+            folder = speed_folder(out_dir, speed)
+            result = run_chase_study(
+                study, engine=runner, out=folder, restart=restart, progress=progress
+            )
+            points.append(SweepPoint(speed, result, write_outputs(folder, result)))
     return points
 
 

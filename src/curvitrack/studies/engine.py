@@ -1,0 +1,273 @@
+"""The study engine: every study's attempts run as Dask distributed tasks, results go to the store.
+
+One :class:`Engine` per command:
+
+- ``workers=1`` (no ``scheduler``) runs the attempts in this process, one after the other;
+- ``workers=N`` starts a :class:`distributed.LocalCluster` of N single-threaded worker processes
+  (default N: the core count) when the first attempt has to run;
+- ``scheduler="tcp://HOST:PORT"`` joins a running cluster (``dask scheduler`` / ``dask worker``,
+  or dask-jobqueue / dask-kubernetes; docs/studies.md).
+
+:meth:`Engine.run` skips the attempts already in the :class:`~curvitrack.studies.store.
+StudyStore`, submits the others, and stores each result as it arrives (in the client: a worker
+never writes the store). A worker that dies is replaced and its task rerun by Dask. The results
+come back from the store in the order of the attempts given, so a study's tables do not depend on
+the worker count, the completion order or on how often it was resumed. Each attempt carries its
+own seed: it computes the same result wherever it runs.
+
+Ctrl-C (SIGINT) while a cluster runs sets a flag that the result loop checks every 0.2 s: it
+then cancels the queued tasks and closes the cluster (ending the running ones) before raising
+:class:`KeyboardInterrupt`, so the command exits at once (a Ctrl-C raised inside the client's
+machinery could leave its threads waiting).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import signal
+import threading
+import traceback
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+from curvitrack.errors import InputError
+from curvitrack.studies.store import Row, StudyStore
+
+#: result -> (outcome, metrics as JSON-able dict): what the store's columns show of a payload.
+Describe = Callable[[Any], tuple[str, dict]]
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One unit of work: ``function(*args)`` (``function(shared, *args)`` when the run has
+    shared data) returns the payload stored under ``key``; the other fields fill the store's
+    columns (``seed``: the attempt's own seed; ``speed`` [m/s]; ``rung``: sea state or rung)."""
+
+    key: str
+    function: Callable[..., Any]
+    args: tuple
+    seed: int
+    method: str = ""
+    speed: float | None = None
+    rung: str = ""
+
+
+class AttemptsFailed(RuntimeError):
+    """Some attempts raised; their tracebacks are in the logs named by the message."""
+
+
+@contextmanager
+def sigint_as_flag() -> Iterator[threading.Event]:
+    """Ctrl-C sets a flag instead of raising wherever the main thread is (the module docstring);
+    the caller checks it at safe points."""
+    flag = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+    previous = signal.signal(signal.SIGINT, lambda *_: flag.set())
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def check_workers(workers: int | None, scheduler: str | None) -> None:
+    """``--workers`` must be >= 1 and ``--scheduler`` a ``tcp://HOST:PORT``-style address."""
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers must be >= 1, got {workers}")
+    if scheduler is not None and not re.fullmatch(r"[a-z+]+://\S+", scheduler):
+        raise InputError(f"--scheduler: need an address like tcp://HOST:PORT, got {scheduler!r}")
+
+
+class Engine:
+    """Where a command's attempts run (module docstring); use as a context manager."""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None) -> None:
+        check_workers(workers, scheduler)
+        self.workers = workers if workers is not None else (os.cpu_count() or 1)
+        self.scheduler = scheduler
+        self._client: Any = None
+        self._cluster: Any = None
+
+    @property
+    def in_process(self) -> bool:
+        """Attempts run in this process (``--workers 1``, no scheduler)."""
+        return self.scheduler is None and self.workers == 1
+
+    def __enter__(self) -> Engine:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the client and the local cluster (ends its worker processes)."""
+        client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
+        if client is not None:
+            client.close(timeout=5)
+        if cluster is not None:
+            cluster.close(timeout=5)
+
+    def client(self) -> Any:
+        """The Dask client, starting the local cluster or joining the scheduler on first use."""
+        if self._client is None:
+            from distributed import Client, LocalCluster
+
+            if self.scheduler is not None:
+                self._client = Client(self.scheduler, timeout=30)
+            else:
+                self._cluster = LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",  # any free port: never "8787 in use"
+                    silence_logs=logging.ERROR,
+                )
+                self._client = Client(self._cluster)
+        return self._client
+
+    def run(
+        self,
+        attempts: Sequence[Attempt],
+        store: StudyStore,
+        describe: Describe,
+        *,
+        desc: str = "attempts",
+        progress: bool = True,
+        shared: Any = None,
+    ) -> list[Any]:
+        """Run the attempts not yet in ``store``, store each result, return all payloads in the
+        order of ``attempts``. ``shared`` (e.g. simulated cases) is sent to every worker once
+        and passed as the first argument. Raises :class:`AttemptsFailed` after the others are
+        stored if any attempt raised."""
+        from tqdm import tqdm
+
+        keys = [a.key for a in attempts]
+        if len(set(keys)) != len(keys):
+            raise ValueError(f"attempt keys repeat in {desc}")
+        done = store.done()
+        todo = [a for a in attempts if a.key not in done]
+        failed: list[str] = []
+        bar = tqdm(
+            total=len(attempts),
+            initial=len(attempts) - len(todo),
+            desc=desc,
+            unit="attempt",
+            disable=not progress,
+        )
+        bar.set_postfix(failures=0)
+
+        def finish(attempt: Attempt, payload: Any, error: BaseException | None) -> None:
+            if error is None:
+                outcome, metrics = describe(payload)
+                store.put(_row(attempt, outcome, metrics, "", payload))
+            else:
+                log = _write_log(store, attempt, error)
+                store.put(_row(attempt, "error", {"error": repr(error)}, log, None))
+                failed.append(log)
+                bar.set_postfix(failures=len(failed))
+            bar.update(1)
+
+        try:
+            if self.in_process or not todo:
+                for attempt in todo:
+                    args = attempt.args if shared is None else (shared, *attempt.args)
+                    try:
+                        payload = attempt.function(*args)
+                    except Exception as error:
+                        finish(attempt, None, error)
+                    else:
+                        finish(attempt, payload, None)
+            else:
+                self._run_distributed(todo, shared, finish)
+        finally:
+            bar.close()
+        if failed:
+            raise AttemptsFailed(
+                f"{len(failed)} of {len(attempts)} attempts of {desc} failed (stored; rerun to "
+                f"retry them); first traceback: {failed[0]}"
+            )
+        return [row.payload for row in store.rows(keys)]
+
+    def _run_distributed(
+        self,
+        todo: Sequence[Attempt],
+        shared: Any,
+        finish: Callable[[Attempt, Any, BaseException | None], None],
+    ) -> None:
+        from distributed import wait
+
+        pending: dict[Any, Attempt] = {}
+        try:
+            with sigint_as_flag() as interrupted:  # from the start: Ctrl-C while workers start
+                client = self.client()
+                if interrupted.is_set():
+                    raise KeyboardInterrupt
+                if shared is None:
+                    head: tuple = ()
+                else:  # in a list: scatter would send a tuple's or dict's items one by one
+                    head = tuple(client.scatter([shared], broadcast=True))
+                futures = client.map(  # one graph update for all of them
+                    _call,
+                    [a.function for a in todo],
+                    [a.args for a in todo],
+                    head=head,
+                    pure=False,
+                )
+                pending.update(zip(futures, todo, strict=True))
+                while pending:
+                    if interrupted.is_set():
+                        raise KeyboardInterrupt
+                    try:
+                        ready = wait(list(pending), timeout=0.2, return_when="FIRST_COMPLETED")
+                    except TimeoutError:  # nothing finished in 0.2 s: check the flag again
+                        continue
+                    for future in ready.done:
+                        attempt = pending.pop(future)
+                        if future.status == "error":
+                            finish(attempt, None, future.exception())
+                        else:
+                            finish(attempt, future.result(), None)
+                        future.release()
+        except BaseException:  # Ctrl-C or a broken client: end now, not after every queued one
+            if self._client is not None and pending:
+                self._client.cancel(list(pending), force=True)
+            self.close()
+            raise
+
+
+@contextmanager
+def engine_for(
+    engine: Engine | None, workers: int | None = None, scheduler: str | None = None
+) -> Iterator[Engine]:
+    """``engine`` itself, or a new one for ``workers`` / ``scheduler`` closed afterwards."""
+    if engine is not None:
+        yield engine
+        return
+    with Engine(workers, scheduler) as own:
+        yield own
+
+
+def _call(function: Callable[..., Any], args: tuple, head: tuple = ()) -> Any:
+    """A task: ``function(*head, *args)`` (``head``: the shared data, resolved by Dask)."""
+    return function(*head, *args)
+
+
+def _row(attempt: Attempt, outcome: str, metrics: dict, log: str, payload: Any) -> Row:
+    return Row(
+        attempt.key, attempt.seed, attempt.method, attempt.speed, attempt.rung, outcome, metrics,
+        log, payload,
+    )  # fmt: skip
+
+
+def _write_log(store: StudyStore, attempt: Attempt, error: BaseException) -> str:
+    """The failed attempt's traceback in ``OUT/logs/<key>.log``; returns its path."""
+    from curvitrack.io.files import write_text
+
+    name = re.sub(r"[^A-Za-z0-9_.-]+", "_", attempt.key)
+    text = "".join(traceback.format_exception(type(error), error, error.__traceback__))
+    return str(write_text(store.path.parent / "logs" / f"{name}.log", text))
