@@ -12,6 +12,7 @@ STUDIES: dict[str, str] = {
     "chase": "curvitrack.cli.study_chase:chase",
     "realdata": "curvitrack.cli.study_realdata:realdata",
     "generalization": "curvitrack.cli.study_generalization:generalization",
+    "safety": "curvitrack.cli.study_safety:safety",
 }
 
 

@@ -474,7 +474,7 @@ def write_outputs(out_dir, result: ChaseStudyResult) -> dict[str, object]:
     out = Path(out_dir)
     written: dict[str, object] = {}
     written["table"] = write_text(out / "table.md", table_markdown(result) + "\n")
-    written["attempts"] = _write_attempts_csv(out / "attempts.csv", result)
+    written["attempts"] = write_attempts_csv(out / "attempts.csv", result)
     payload = {"config": result.config.model_dump(mode="json"), **result.as_json()}
     written["results"] = write_text(out / "results.json", json.dumps(payload, indent=2) + "\n")
     written["histogram"] = write_histogram(out / "turn_distance_histogram.png", result)
@@ -482,7 +482,7 @@ def write_outputs(out_dir, result: ChaseStudyResult) -> dict[str, object]:
     return written
 
 
-def _write_attempts_csv(path, result: ChaseStudyResult):
+def write_attempts_csv(path, result: ChaseStudyResult):
     import csv
 
     from curvitrack.io.files import atomic_output

@@ -39,3 +39,21 @@ def share_within(distances: ArrayLike, limit: float) -> float:
     if values.size == 0:
         return math.nan
     return float(np.mean(values <= limit))
+
+
+def clopper_pearson_upper(events: int, trials: int, confidence: float = 0.95) -> float:
+    """Exact one-sided upper confidence bound of a binomial rate (Clopper and Pearson 1934).
+
+    The rate ``p`` with P(X <= events | p) = 1 - confidence, i.e. the ``confidence`` quantile of
+    Beta(events + 1, trials - events); 1.0 when every trial is an event. With no event in n
+    trials it is 1 - (1 - confidence)^(1/n): 0.6 % for n = 500, 0.1 % for n = 2995 (95 %).
+    """
+    if trials < 1 or events < 0 or events > trials:
+        raise ValueError(f"need 0 <= events <= trials and trials >= 1, got {events} of {trials}")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    if events == trials:
+        return 1.0
+    from scipy.stats import beta
+
+    return float(beta.ppf(confidence, events + 1, trials - events))

@@ -1,0 +1,73 @@
+"""``curvitrack study safety``: many chase attempts of one configuration, rare-failure rates."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from curvitrack.cli.study_options import engine_options
+
+
+@click.command()
+@click.option(
+    "--out",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Folder for the study store, safety.md, safety.json, safety_histograms.png and "
+    "attempts.csv; rerun on it to resume (or extend with a larger --attempts).",
+)
+@click.option("--attempts", type=int, default=None, help="Attempts per method [default: 3000].")
+@click.option("--seed", type=int, default=None, help="Base seed (attempt i: +i) [default: 0].")
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="TOML file of campaign settings (the fields of SafetyConfig: the chase study's, e.g. "
+    "speed, sea_state, methods); --attempts and --seed override it.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the rates and percentiles as JSON.")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+@engine_options
+def safety(
+    out: Path,
+    attempts: int | None,
+    seed: int | None,
+    config_file: Path | None,
+    as_json: bool,
+    no_progress: bool,
+    workers: int | None,
+    scheduler: str | None,
+    restart: bool,
+) -> None:
+    """Crash, miss and abort rates with exact upper bounds, and touchdown distributions, of
+    CurviTrack and the 12D LKF at 4 m/s (one configuration, thousands of attempts)."""
+    from curvitrack.configbase import build_config, merge_values, read_toml
+    from curvitrack.io.files import check_output_folder
+    from curvitrack.studies.engine import check_workers
+    from curvitrack.studies.safety import (
+        SafetyConfig,
+        run_safety,
+        safety_markdown,
+        write_safety_outputs,
+    )
+
+    check_workers(workers, scheduler)
+    check_output_folder(out)
+    given = {k: v for k, v in {"attempts": attempts, "seed": seed}.items() if v is not None}
+    from_file = read_toml(config_file) if config_file is not None else {}
+    source = f"{config_file} and campaign options" if config_file else "campaign options"
+    config = build_config(SafetyConfig, merge_values(from_file, given), source=source)
+    result = run_safety(
+        config, out, workers=workers, scheduler=scheduler, restart=restart,
+        progress=not no_progress,
+    )  # fmt: skip
+    written = write_safety_outputs(out, result)
+    if as_json:
+        click.echo(json.dumps(result.as_json(), indent=2))
+        return
+    click.echo(safety_markdown(result))
+    for name, path in written.items():
+        click.echo(f"{name:>10}: {path}")
