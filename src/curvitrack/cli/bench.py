@@ -15,6 +15,7 @@ BENCHMARKS: dict[str, str] = {
     "autopilot": "curvitrack.benchmarks.autopilot:autopilot",
     "chase": "curvitrack.benchmarks.chase:sim",
     "sim": "curvitrack.benchmarks.chase:sim",
+    "study": "curvitrack.benchmarks.study:study",
 }
 
 

@@ -1,0 +1,213 @@
+"""The study engine (Dask) and store (SQLite): same results for any worker count, resume,
+refusal of a changed configuration, a killed client, a hand-started cluster."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from curvitrack.cli import main
+from curvitrack.errors import InputError
+from curvitrack.studies.engine import Attempt, AttemptsFailed, Engine
+from curvitrack.studies.statistics import clopper_pearson_upper
+from curvitrack.studies.store import open_store
+
+BIN = Path(sys.executable).parent
+TINY = 'methods = ["curvitrack"]\nlanding_window = [16.0, 16.0]\nlanding_budget = 4.0\n'
+
+
+def draw(scale: float, seed: int) -> np.ndarray:
+    """A seeded attempt that takes longer for low seeds (completion order != attempt order)."""
+    time.sleep(0.05 * (5 - seed % 5))
+    return scale * np.random.default_rng(seed).normal(size=4)
+
+
+def fails(scale: float, seed: int) -> np.ndarray:
+    if seed == 2:
+        raise RuntimeError("attempt 2 breaks")
+    return draw(scale, seed)
+
+
+def attempts(function=draw) -> list[Attempt]:
+    return [Attempt(f"{i:03d}", function, (i,), seed=i, method="m") for i in range(8)]
+
+
+def describe(payload) -> tuple[str, dict]:
+    return "success", {"first": float(payload[0])}
+
+
+def test_results_are_the_same_in_process_and_on_two_workers(tmp_path):
+    results = {}
+    for workers in (1, 2):
+        with Engine(workers) as engine, open_store(tmp_path / str(workers), {"a": 1}) as store:
+            results[workers] = engine.run(attempts(), store, describe, progress=False, shared=2.0)
+    assert len(results[1]) == 8
+    for one, two in zip(results[1], results[2], strict=True):
+        assert one.tobytes() == two.tobytes()
+    with sqlite3.connect(tmp_path / "2" / "study.sqlite") as db:
+        assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+        rows = db.execute("SELECT key, seed, method, outcome FROM attempts ORDER BY key")
+        assert [r[1] for r in rows] == list(range(8))
+
+
+def test_a_rerun_skips_stored_attempts_and_failed_ones_are_retried(tmp_path):
+    with Engine(1) as engine, open_store(tmp_path, {"a": 1}) as store:
+        with pytest.raises(AttemptsFailed, match="1 of 8"):
+            engine.run(attempts(fails), store, describe, progress=False, shared=1.0)
+        assert len(store.done()) == 7
+        log = Path(store.rows(["002"])[0].log_path)
+        assert "attempt 2 breaks" in log.read_text()
+        calls = []
+
+        def counting(scale, seed):
+            calls.append(seed)
+            return draw(scale, seed)
+
+        again = engine.run(attempts(counting), store, describe, progress=False, shared=1.0)
+    assert calls == [2]  # only the failed attempt ran again
+    assert again[2].tobytes() == draw(1.0, 2).tobytes()
+
+
+def test_a_changed_configuration_is_refused_naming_the_field(tmp_path):
+    with open_store(tmp_path, {"speed": 4.0, "chase": {"mpc": {"horizon": 20}}}):
+        pass
+    with pytest.raises(InputError, match=r"chase\.mpc\.horizon \(stored 20, now 25\).*--restart"):
+        with open_store(tmp_path, {"speed": 4.0, "chase": {"mpc": {"horizon": 25}}}):
+            pass
+    with open_store(tmp_path, {"speed": 5.0}, restart=True) as store:
+        assert store.done() == set()
+
+
+def test_a_store_that_is_not_sqlite_is_a_one_line_error(tmp_path):
+    (tmp_path / "study.sqlite").write_bytes(b"not a database at all" * 10)
+    with pytest.raises(InputError, match="study store"):
+        with open_store(tmp_path, {}):
+            pass
+
+
+def test_clopper_pearson_upper_bounds():
+    assert clopper_pearson_upper(0, 500) == pytest.approx(1 - 0.05 ** (1 / 500))
+    assert clopper_pearson_upper(0, 2995) < 0.001 < clopper_pearson_upper(0, 2990)
+    assert clopper_pearson_upper(3, 3) == 1.0
+    # P(X <= 2 | p = bound) = 5 %
+    from scipy.stats import binom
+
+    assert binom.cdf(2, 100, clopper_pearson_upper(2, 100)) == pytest.approx(0.05)
+
+
+def test_engine_options_are_checked(tmp_path, capsys):
+    out = str(tmp_path / "x")
+    assert main(["study", "chase", "--workers", "0", "--out", out]) == 2
+    assert "--workers" in capsys.readouterr().err
+    assert main(["study", "safety", "--scheduler", "localhost", "--out", out]) == 2
+    assert "--scheduler" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ real studies, real processes
+def _chase(out: Path, config: Path, *options: str) -> list[str]:
+    return [
+        "study", "chase", "--attempts", "2", "--config", str(config), "--no-progress",
+        "--out", str(out), *options,
+    ]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> tuple[Path, Path]:
+    """The tiny study run uninterrupted in-process: its config file and output folder."""
+    folder = tmp_path_factory.mktemp("reference")
+    config = folder / "tiny.toml"
+    config.write_text(TINY)
+    assert main(_chase(folder / "out", config, "--workers", "1")) == 0
+    return config, folder / "out"
+
+
+def _same_tables(a: Path, b: Path) -> None:
+    for name in ("table.md", "attempts.csv", "results.json"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+def _stored(out: Path) -> int:
+    try:
+        with sqlite3.connect(out / "study.sqlite", timeout=1) as db:
+            return db.execute("SELECT count(*) FROM attempts").fetchone()[0]
+    except sqlite3.Error:
+        return 0
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGKILL")
+def test_a_client_killed_mid_study_resumes_to_the_uninterrupted_result(reference, tmp_path):
+    config, expected = reference
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "curvitrack.cli", *_chase(out, config, "--workers", "1")]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        for _ in range(3000):  # until one attempt is stored (polling, not a speed claim)
+            if _stored(out) >= 1 or process.poll() is not None:
+                break
+            time.sleep(0.1)
+        assert process.poll() is None, "the study ended before it could be killed"
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert _stored(out) == 1 and not (out / "table.md").exists()
+    with sqlite3.connect(out / "study.sqlite") as db:
+        assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    assert main(_chase(out, config, "--workers", "1")) == 0
+    _same_tables(expected, out)
+
+
+def test_a_changed_study_on_the_same_out_is_refused(reference, capsys):
+    config, expected = reference
+    assert main(_chase(expected, config, "--workers", "1", "--seed", "4")) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "seed (stored 0, now 4)" in err and "--restart" in err
+
+
+def _start(*args: str, log: Path) -> subprocess.Popen:
+    return subprocess.Popen([str(BIN / "dask"), *args], stdout=log.open("w"), stderr=log.open("a"))
+
+
+def test_a_hand_started_scheduler_and_two_workers_give_the_same_table(reference, tmp_path):
+    config, expected = reference
+    address_file = tmp_path / "scheduler.json"
+    scheduler = _start(
+        "scheduler", "--port", "0", "--no-dashboard", "--scheduler-file", str(address_file),
+        log=tmp_path / "scheduler.log",
+    )  # fmt: skip
+    workers = []
+    try:
+        for _ in range(600):  # until the scheduler wrote its address
+            if address_file.exists() and address_file.stat().st_size:
+                break
+            time.sleep(0.1)
+        import json
+
+        address = json.loads(address_file.read_text())["address"]
+        for n in range(2):
+            options = ("--nthreads", "1", "--nworkers", "1", "--no-dashboard")
+            workers.append(_start("worker", address, *options, log=tmp_path / f"worker{n}.log"))
+        from distributed import Client
+
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=300)
+        out = tmp_path / "out"
+        assert main(_chase(out, config, "--scheduler", address)) == 0
+    finally:
+        for process in [*workers, scheduler]:
+            process.terminate()
+        for process in [*workers, scheduler]:
+            try:
+                process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                process.kill()
+    _same_tables(expected, out)
