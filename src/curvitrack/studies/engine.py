@@ -28,6 +28,7 @@ import os
 import re
 import signal
 import threading
+import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -199,7 +200,7 @@ class Engine:
         shared: Any,
         finish: Callable[[Attempt, Any, BaseException | None], None],
     ) -> None:
-        from distributed import wait
+        from distributed import as_completed
 
         pending: dict[Any, Attempt] = {}
         try:
@@ -219,14 +220,15 @@ class Engine:
                     pure=False,
                 )
                 pending.update(zip(futures, todo, strict=True))
+                arrivals = as_completed(futures)  # event driven: no per-poll work per future
                 while pending:
                     if interrupted.is_set():
                         raise KeyboardInterrupt
-                    try:
-                        ready = wait(list(pending), timeout=0.2, return_when="FIRST_COMPLETED")
-                    except TimeoutError:  # nothing finished in 0.2 s: check the flag again
+                    ready = arrivals.next_batch(block=False)
+                    if not ready:
+                        time.sleep(0.2)
                         continue
-                    for future in ready.done:
+                    for future in ready:
                         attempt = pending.pop(future)
                         if future.status == "error":
                             finish(attempt, None, future.exception())
