@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.study_options import engine_options
+
 #: study sizes as config overrides of the prediction study (CaseSettings) and the chase study
 #: (ChaseStudyConfig). The default fits the 15-minute budget on the project's 2-core machine,
 #: --quick the 3-minute one (measured: docs/studies.md).
@@ -39,11 +41,18 @@ SPEEDS = (3.0, 3.5, 4.0, 4.5, 5.0)
 @click.option(
     "--attempts", type=int, default=None, help="Chase attempts per method (overrides the size)."
 )
-@click.option("--workers", type=int, default=2, show_default=True, help="Parallel processes.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Chase study base seed.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
+@engine_options
 def reproduce(
-    out: Path, quick: bool, attempts: int | None, workers: int, seed: int, no_progress: bool
+    out: Path,
+    quick: bool,
+    attempts: int | None,
+    seed: int,
+    no_progress: bool,
+    workers: int | None,
+    scheduler: str | None,
+    restart: bool,
 ) -> None:
     """Run the paper's prediction and chase studies and write OUT/report.md.
 
@@ -51,11 +60,11 @@ def reproduce(
     so that an interrupted run never leaves a report beside files it does not describe.
     """
     from curvitrack.configbase import build_config
-    from curvitrack.errors import InputError
     from curvitrack.io.files import check_output_folder
     from curvitrack.studies import prediction_study
     from curvitrack.studies.chase_study import ChaseStudyConfig
     from curvitrack.studies.chase_sweep import run_speed_sweep, write_sweep_outputs
+    from curvitrack.studies.engine import Engine, check_workers
     from curvitrack.studies.generalization import (
         GeneralizationSettings,
         run_generalization_study,
@@ -65,8 +74,10 @@ def reproduce(
     from curvitrack.studies.report import write_report
 
     size = SIZES["quick" if quick else "default"]
-    if workers < 1:
-        raise InputError(f"--workers must be >= 1, got {workers}")
+    check_workers(workers, scheduler)
+    engine = Engine(workers, scheduler)
+    click.get_current_context().call_on_close(engine.close)  # also after an error or Ctrl-C
+    workers = engine.workers
     check_output_folder(out)
     chase_values = {**size["chase"], "seed": seed}
     if attempts is not None:
@@ -83,7 +94,9 @@ def reproduce(
     timings: dict[str, float] = {}
     start = time.perf_counter()
     click.echo(f"prediction study: {settings.vessel} on the figure-8, {duration:g} s ...")
-    prediction = prediction_study.run_prediction_study(settings)
+    prediction = prediction_study.run_prediction_study(
+        settings, engine=engine, out=out / "prediction", restart=restart
+    )
     prediction_files = prediction_study.write_outputs(out / "prediction", prediction, settings)
     timings["prediction"] = time.perf_counter() - start
 
@@ -106,7 +119,13 @@ def reproduce(
         )
 
     points = run_speed_sweep(
-        chase_config, SPEEDS, out, workers=workers, progress=not no_progress, announce=announce
+        chase_config,
+        SPEEDS,
+        out,
+        engine=engine,
+        restart=restart,
+        progress=not no_progress,
+        announce=announce,
     )
     timings.update({f"chase {p.speed:g} m/s": p.result.wall for p in points})
     sweep_figure = write_sweep_outputs(out, points)["figure"] if len(points) > 1 else None

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from curvitrack.cli.predictor_options import lateral_drag_option, predictor_overrides
+from curvitrack.cli.study_options import engine_options
 
 
 @click.command()
@@ -26,6 +27,7 @@ from curvitrack.cli.predictor_options import lateral_drag_option, predictor_over
 @click.option("--seed", type=int, default=7, show_default=True, help="Evaluation seed.")
 @lateral_drag_option
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
+@engine_options
 def prediction(
     out: Path,
     duration: float,
@@ -35,10 +37,14 @@ def prediction(
     seed: int,
     lateral_drag: float | None,
     as_json: bool,
+    workers: int | None,
+    scheduler: str | None,
+    restart: bool,
 ) -> None:
     """WAM-V on the figure-8: CurviTrack (AprilTag only) vs 12D LKF and 3D UKF (four sensors)."""
     from curvitrack.configbase import build_config
     from curvitrack.io.files import check_output_folder
+    from curvitrack.studies.engine import check_workers
     from curvitrack.studies.prediction_cases import CaseSettings
     from curvitrack.studies.prediction_study import (
         run_prediction_study,
@@ -46,6 +52,7 @@ def prediction(
         write_outputs,
     )
 
+    check_workers(workers, scheduler)
     check_output_folder(out)
     settings = build_config(
         CaseSettings,
@@ -53,7 +60,15 @@ def prediction(
         source="study options",
     )
     overrides = predictor_overrides(lateral_drag)
-    result = run_prediction_study(settings, seed=seed, overrides=overrides)
+    result = run_prediction_study(
+        settings,
+        seed=seed,
+        overrides=overrides,
+        workers=workers,
+        scheduler=scheduler,
+        out=out,
+        restart=restart,
+    )
     written = write_outputs(out, result, settings)
     if as_json:
         click.echo(json.dumps(result.as_json(), indent=2))

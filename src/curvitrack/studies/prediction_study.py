@@ -15,8 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from curvitrack.prediction.registry import METHODS
+from curvitrack.studies.engine import Attempt, Engine, engine_for
 from curvitrack.studies.prediction_cases import Case, CaseSettings, run_case, simulate_case
 from curvitrack.studies.prediction_metrics import ErrorStats, PredictionRun, error_stats, xy_errors
+from curvitrack.studies.store import open_store
 
 EVALUATION_SCENARIO = "figure8"
 EVALUATION_SEED = 7
@@ -54,36 +56,80 @@ class StudyResult:
         }
 
 
+def score_method(
+    shared: tuple[Case, tuple[float, ...], CaseSettings],
+    method: str,
+    sensors: tuple[str, ...] | None,
+    overrides: dict,
+) -> tuple[PredictionRun, dict[str, int], list[ErrorStats]]:
+    """One attempt of the study: ``method`` over the case (``sensors`` None: the study's
+    choice), its forecasts, rejected measurements and error statistics per horizon."""
+    case, horizons, settings = shared
+    run, predictor = run_case(method, case, horizons, settings, sensors, **overrides)
+    errors = xy_errors(run, case.truth, settings.warmup_s)
+    return run, dict(predictor.rejections), [error_stats(e) for e in errors]
+
+
+def _describe(payload: tuple[PredictionRun, dict, list[ErrorStats]]) -> tuple[str, dict]:
+    return "scored", {"mean_m": [s.mean for s in payload[2]], "rejections": payload[1]}
+
+
 def run_prediction_study(
     settings: CaseSettings | None = None,
     horizons: tuple[float, ...] = (1.0, 2.0),
     seed: int = EVALUATION_SEED,
     methods: tuple[str, ...] = tuple(METHODS),
     overrides: dict[str, dict] | None = None,
+    *,
+    engine: Engine | None = None,
+    workers: int | None = 1,
+    scheduler: str | None = None,
+    out: Path | None = None,
+    restart: bool = False,
 ) -> StudyResult:
-    """Simulate the figure-8 case and score every method on it.
+    """Simulate the figure-8 case (here) and score every method on it, each method (and each
+    baseline's AprilTag-only ablation) one attempt on the study engine, stored in ``out``.
 
     ``overrides`` maps a method to config fields replacing its tuned defaults (e.g. a hull's own
     ``lateral_drag_per_s`` for CurviTrack).
     """
     settings = settings or CaseSettings()
     overrides = overrides or {}
+    horizons = tuple(float(h) for h in horizons)
     case = simulate_case(EVALUATION_SCENARIO, seed, settings)
-    stats: dict[float, dict[str, ErrorStats]] = {float(h): {} for h in horizons}
-    runs, rejections = {}, {}
-    for method in methods:
-        run, predictor = run_case(method, case, horizons, settings, **overrides.get(method, {}))
-        runs[method] = run
-        rejections[method] = dict(predictor.rejections)
-        for h, errors in zip(horizons, xy_errors(run, case.truth, settings.warmup_s), strict=True):
-            stats[float(h)][method] = error_stats(errors)
-    ablation: dict[float, dict[str, ErrorStats]] = {float(h): {} for h in horizons}
-    for method in (m for m in methods if m != "curvitrack"):
-        run, _ = run_case(
-            method, case, horizons, settings, ("apriltag",), **overrides.get(method, {})
+    plan = [(m, None) for m in methods] + [(m, ("apriltag",)) for m in methods if m != "curvitrack"]
+    attempts = [
+        Attempt(
+            key=f"{method}/{'apriltag' if sensors else 'study'}",
+            function=score_method,
+            args=(method, sensors, overrides.get(method, {})),
+            seed=seed,
+            method=method,
+            speed=settings.speed,
+            rung=settings.sea_state,
         )
-        for h, errors in zip(horizons, xy_errors(run, case.truth, settings.warmup_s), strict=True):
-            ablation[float(h)][method] = error_stats(errors)
+        for method, sensors in plan
+    ]
+    fields = {
+        "settings": settings.model_dump(mode="json"), "horizons": list(horizons), "seed": seed,
+        "overrides": overrides,
+    }  # fmt: skip
+    with (
+        engine_for(engine, workers, scheduler) as runner,
+        open_store(out, fields, restart=restart) as store,
+    ):
+        payloads = runner.run(
+            attempts, store, _describe, desc="prediction", progress=False,
+            shared=(case, horizons, settings),
+        )  # fmt: skip
+    stats: dict[float, dict[str, ErrorStats]] = {h: {} for h in horizons}
+    ablation: dict[float, dict[str, ErrorStats]] = {h: {} for h in horizons}
+    runs, rejections = {}, {}
+    for (method, sensors), (run, rejected, errors) in zip(plan, payloads, strict=True):
+        if sensors is None:
+            runs[method], rejections[method] = run, rejected
+        for h, s in zip(horizons, errors, strict=True):
+            (ablation if sensors else stats)[h][method] = s
     return StudyResult(stats, runs, case, rejections, ablation)
 
 
