@@ -211,3 +211,21 @@ def test_a_hand_started_scheduler_and_two_workers_give_the_same_table(reference,
             except subprocess.TimeoutExpired:
                 process.kill()
     _same_tables(expected, out)
+
+
+def test_the_safety_campaign_reports_rates_bounds_and_distributions(reference, tmp_path):
+    import json
+
+    config, _ = reference
+    out = tmp_path / "safety"
+    args = ["study", "safety", "--attempts", "1", "--workers", "1", "--config", str(config)]
+    assert main([*args, "--no-progress", "--out", str(out)]) == 0
+    report = json.loads((out / "safety.json").read_text())
+    curvitrack = report["curvitrack"]
+    assert curvitrack["attempts"] == 1 and report["config"]["speed"] == 4.0
+    for outcome in ("crashed", "missed", "aborted"):
+        rate = curvitrack[f"{outcome}_rate"]
+        assert rate["upper_bound"] == clopper_pearson_upper(rate["events"], 1)
+    assert set(curvitrack["touchdown_speed"]) == {"unit", "n", "p50", "p95", "p99"}
+    assert (out / "safety_histograms.png").read_bytes()[:4] == b"\x89PNG"
+    assert "crash rate" in (out / "safety.md").read_text()
