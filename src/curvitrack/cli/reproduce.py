@@ -108,7 +108,9 @@ def reproduce(
         f"generalization study: each vessel left out, {lovo_settings.cases_per_vessel} cases of "
         f"{lovo_settings.duration:g} s per vessel, budget {lovo_settings.budget} ..."
     )
-    lovo = run_generalization_study(lovo_settings, workers=workers)
+    lovo = run_generalization_study(
+        lovo_settings, engine=engine, out=out / "generalization", restart=restart
+    )
     lovo_files = write_generalization(out / "generalization", lovo)
     timings["generalization"] = time.perf_counter() - start
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.study_options import engine_options
+
 
 @click.command()
 @click.option(
@@ -35,9 +37,9 @@ import click
 )
 @click.option("--sea-state", default="vrx-task", show_default=True, help="Wave preset.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the family's cases.")
-@click.option("--workers", type=int, default=2, show_default=True, help="Parallel processes.")
 @click.option("--quiet", is_flag=True, help="No progress lines.")
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
+@engine_options
 def generalization(
     out: Path,
     vessels: str | None,
@@ -46,9 +48,11 @@ def generalization(
     budget: int,
     sea_state: str,
     seed: int,
-    workers: int,
     quiet: bool,
     as_json: bool,
+    workers: int | None,
+    scheduler: str | None,
+    restart: bool,
 ) -> None:
     """Leave one vessel out: tune every method on the others, score it on the one left out.
 
@@ -77,7 +81,9 @@ def generalization(
     settings = build_config(GeneralizationSettings, values, source="study options")
     check_output_folder(out)
     say = None if quiet or as_json else (lambda line: click.echo(line, err=True))
-    result = run_generalization_study(settings, workers=workers, progress=say)
+    result = run_generalization_study(
+        settings, workers=workers, scheduler=scheduler, out=out, restart=restart, progress=say
+    )
     written = write_outputs(out, result)
     if as_json:
         click.echo(json.dumps(result.as_json(), indent=2))

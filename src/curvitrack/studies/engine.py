@@ -93,6 +93,15 @@ class Engine:
         self.scheduler = scheduler
         self._client: Any = None
         self._cluster: Any = None
+        self._shared: tuple[Any, tuple] = (None, ())  # the last shared data and its future
+
+    def _scatter(self, client: Any, shared: Any) -> tuple:
+        """``shared`` on every worker (once while it is the same object), as task arguments."""
+        if shared is None:
+            return ()
+        if self._shared[0] is not shared:  # in a list: scatter sends a tuple's items one by one
+            self._shared = (shared, tuple(client.scatter([shared], broadcast=True)))
+        return self._shared[1]
 
     @property
     def in_process(self) -> bool:
@@ -108,6 +117,7 @@ class Engine:
     def close(self) -> None:
         """Close the client and the local cluster (ends its worker processes)."""
         client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
+        self._shared = (None, ())
         if client is not None:
             client.close(timeout=5)
         if cluster is not None:
@@ -208,10 +218,7 @@ class Engine:
                 client = self.client()
                 if interrupted.is_set():
                     raise KeyboardInterrupt
-                if shared is None:
-                    head: tuple = ()
-                else:  # in a list: scatter would send a tuple's or dict's items one by one
-                    head = tuple(client.scatter([shared], broadcast=True))
+                head = self._scatter(client, shared)
                 futures = client.map(  # one graph update for all of them
                     _call,
                     [a.function for a in todo],

@@ -11,7 +11,7 @@ baselines showed no gain from the other sensors: docs/prediction.md).
 
 Work: the family's cases are simulated once; every objective evaluation is a set of (method,
 parameters, case) runs, memoised in the calling process (the folds' searches share their first
-steps) and spread over ``workers`` processes.
+steps), run as attempts on the study engine (:mod:`curvitrack.studies.engine`) and stored.
 
 Methods (keys of the JSON output): ``curvitrack`` (self-calibrating, the default),
 ``curvitrack_fixed`` (the paper's fixed Ky/m, tuned), ``lkf12`` and ``ukf3d``.
@@ -22,7 +22,6 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,8 +32,10 @@ from pydantic import Field, field_validator
 from curvitrack.configbase import Config
 from curvitrack.errors import InputError
 from curvitrack.prediction.config import UkfVesselModel
+from curvitrack.studies.engine import Attempt, Engine, check_workers, engine_for
 from curvitrack.studies.prediction_cases import Case, CaseSettings, run_case
 from curvitrack.studies.prediction_metrics import ErrorStats, error_stats, xy_errors
+from curvitrack.studies.store import StudyStore, open_store
 from curvitrack.studies.tuning import TUNABLE, coordinate_search
 
 HORIZONS = (1.0, 2.0)
@@ -183,32 +184,23 @@ def ukf_model_for(vessels: Sequence[str]) -> UkfVesselModel:
 
 
 # ------------------------------------------------------------------------------ evaluation
-_CASES: dict[str, Case] = {}
-_SETTINGS: CaseSettings | None = None
-
 RunKey = tuple[str, str, str]  # method key, JSON of the config overrides, case name
 RunResult = tuple[tuple[np.ndarray, ...], float]  # xy errors per horizon, final Ky/m (or NaN)
+Shared = tuple[dict[str, Case], CaseSettings]  # the simulated cases by name, how to score them
 
 
-def _install(cases: dict[str, Case], settings: CaseSettings) -> None:
-    """Worker initialiser: the simulated cases every run reads."""
-    global _SETTINGS
-    _CASES.clear()
-    _CASES.update(cases)
-    _SETTINGS = settings
-
-
-def _run(key: RunKey) -> RunResult:
+def _run(shared: Shared, key: RunKey) -> RunResult:
     """One method with its overrides on one case: xy errors per horizon and CurviTrack's Ky/m."""
+    cases, settings = shared
     method_key, overrides, case_name = key
     method = STUDY_METHODS[method_key]
-    case = _CASES[case_name]
+    case = cases[case_name]
     try:
         run, predictor = run_case(
             method.predictor,
             case,
             HORIZONS,
-            _SETTINGS,
+            settings,
             ("apriltag",),
             **method.fixed,
             **json.loads(overrides),
@@ -217,20 +209,32 @@ def _run(key: RunKey) -> RunResult:
         return tuple(np.array([math.nan]) for _ in HORIZONS), math.nan
     calibration = getattr(predictor, "calibration", None)
     ky = calibration.lateral_drag_per_s if calibration is not None else math.nan
-    return tuple(xy_errors(run, case.truth, _SETTINGS.warmup_s)), ky
+    return tuple(xy_errors(run, case.truth, settings.warmup_s)), ky
+
+
+def _describe(result: RunResult) -> tuple[str, dict]:
+    means = [float(np.mean(e)) if len(e) else math.nan for e in result[0]]
+    return "scored", {"mean_m": means, "lateral_drag_per_s": result[1]}
 
 
 class _Evaluator:
-    """Memoised runs, computed in parallel where a pool is given."""
+    """Memoised runs (in memory and in the study store), each batch on the study engine."""
 
-    def __init__(self, pool: ProcessPoolExecutor | None) -> None:
-        self.pool = pool
+    def __init__(self, engine: Engine, store: StudyStore, shared: Shared, seed: int) -> None:
+        self.engine, self.store, self.shared, self.seed = engine, store, shared, seed
         self.memo: dict[RunKey, RunResult] = {}
 
     def runs(self, keys: list[RunKey]) -> list[RunResult]:
         missing = list(dict.fromkeys(k for k in keys if k not in self.memo))
-        results = self.pool.map(_run, missing) if self.pool else map(_run, missing)
-        self.memo.update(zip(missing, results, strict=True))
+        if missing:
+            attempts = [
+                Attempt(json.dumps(k), _run, (k,), seed=self.seed, method=k[0], rung=k[2])
+                for k in missing
+            ]
+            results = self.engine.run(
+                attempts, self.store, _describe, progress=False, shared=self.shared
+            )
+            self.memo.update(zip(missing, results, strict=True))
         return [self.memo[k] for k in keys]
 
 
@@ -310,31 +314,29 @@ def simulate_family(
 
 @contextmanager
 def _evaluator(
-    cases: dict[str, Case], settings: GeneralizationSettings, workers: int
+    cases: dict[str, Case],
+    settings: GeneralizationSettings,
+    workers: int | None,
+    scheduler: str | None = None,
+    out: Path | None = None,
+    restart: bool = False,
+    engine: Engine | None = None,
 ) -> Iterator[_Evaluator]:
-    """A memoising evaluator over ``cases``, with a process pool when ``workers`` > 1."""
-    if workers < 1:
-        raise InputError(f"workers must be >= 1, got {workers}")
+    """A memoising evaluator over ``cases`` on the study engine, its runs stored in ``out``."""
     case_settings = CaseSettings(warmup_s=settings.warmup_s, every_s=settings.every_s)
-    _install(cases, case_settings)
-    if workers == 1:
-        yield _Evaluator(None)
-        return
-    with ProcessPoolExecutor(
-        workers, initializer=_install, initargs=(cases, case_settings)
-    ) as pool:
-        try:
-            yield _Evaluator(pool)
-        except BaseException:
-            pool.shutdown(cancel_futures=True)
-            raise
+    fields = settings.model_dump(mode="json")
+    with (
+        engine_for(engine, workers, scheduler) as runner,
+        open_store(out, fields, restart=restart) as store,
+    ):
+        yield _Evaluator(runner, store, (cases, case_settings), settings.seed)
 
 
 def tune_on_family(
     settings: GeneralizationSettings | None = None,
     methods: Sequence[str] = tuple(STUDY_METHODS),
     *,
-    workers: int = 1,
+    workers: int | None = 1,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, tuple[dict[str, float], float, float]]:
     """The one tuning procedure on every vessel of the family (the defaults' tuning).
@@ -364,18 +366,22 @@ def tune_on_family(
 def run_generalization_study(
     settings: GeneralizationSettings | None = None,
     *,
-    workers: int = 1,
+    workers: int | None = 1,
+    scheduler: str | None = None,
+    out: Path | None = None,
+    restart: bool = False,
+    engine: Engine | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> GeneralizationResult:
-    """Simulate the family once, then tune and score every method with each vessel left out."""
+    """Simulate the family once, then tune and score every method with each vessel left out
+    (every run an attempt on the study engine, stored in ``out``'s study store: resumed)."""
     settings = settings or GeneralizationSettings()
-    if workers < 1:
-        raise InputError(f"workers must be >= 1, got {workers}")
+    check_workers(workers, scheduler)
     vessels = family_vessels(settings)
     say = progress or (lambda _: None)
     by_vessel, cases = simulate_family(settings, vessels, say)
     folds = []
-    with _evaluator(cases, settings, workers) as evaluator:
+    with _evaluator(cases, settings, workers, scheduler, out, restart, engine) as evaluator:
         for n, vessel in enumerate(vessels, 1):
             others = [v for v in vessels if v != vessel]
             tuning_cases = [name for v in others for name in by_vessel[v]]
