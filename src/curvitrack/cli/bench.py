@@ -16,6 +16,7 @@ BENCHMARKS: dict[str, str] = {
     "ros": "curvitrack.benchmarks.ros:ros",
     "chase": "curvitrack.benchmarks.chase:sim",
     "sim": "curvitrack.benchmarks.chase:sim",
+    "study": "curvitrack.benchmarks.study:study",
 }
 
 

@@ -30,15 +30,3 @@ def resolve_conditions(name: str, sea_state: str | None):
     from curvitrack.sim.conditions import conditions
 
     return conditions(name).with_sea_state(sea_state)
-
-
-def chase_study_values(rung) -> dict:
-    """The fields of :class:`~curvitrack.studies.chase_study.ChaseStudyConfig` a rung sets:
-    its waves, the disturbances of the vessel's run and the UAV's localisation error."""
-    return {
-        "sea_state": rung.sea_state,
-        "chase": {
-            "vessel_sim": {"disturbances": rung.disturbances.model_dump()},
-            "localisation": rung.localisation.model_dump(),
-        },
-    }

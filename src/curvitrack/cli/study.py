@@ -13,6 +13,7 @@ STUDIES: dict[str, str] = {
     "realdata": "curvitrack.cli.study_realdata:realdata",
     "generalization": "curvitrack.cli.study_generalization:generalization",
     "heave": "curvitrack.cli.study_heave:heave",
+    "safety": "curvitrack.cli.study_safety:safety",
 }
 
 

@@ -13,6 +13,7 @@ from curvitrack.cli.conditions_option import (
     sea_state_option,
 )
 from curvitrack.cli.predictor_options import lateral_drag_option, predictor_overrides
+from curvitrack.cli.study_options import engine_options
 
 
 @click.command()
@@ -39,6 +40,7 @@ from curvitrack.cli.predictor_options import lateral_drag_option, predictor_over
 @click.option("--seed", type=int, default=7, show_default=True, help="Evaluation seed.")
 @lateral_drag_option
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
+@engine_options
 def prediction(
     out: Path,
     duration: float,
@@ -50,10 +52,15 @@ def prediction(
     seed: int,
     lateral_drag: float | None,
     as_json: bool,
+    workers: int | None,
+    scheduler: str | None,
+    restart: bool,
 ) -> None:
     """WAM-V on the figure-8: CurviTrack (AprilTag only) vs 12D LKF and 3D UKF (four sensors)."""
     from curvitrack.configbase import build_config
     from curvitrack.io.files import check_output_folder
+    from curvitrack.studies.engine import check_workers
+    from curvitrack.studies.ladder import prediction_values
     from curvitrack.studies.prediction_cases import CaseSettings
     from curvitrack.studies.prediction_study import (
         run_prediction_study,
@@ -61,6 +68,7 @@ def prediction(
         write_outputs,
     )
 
+    check_workers(workers, scheduler)
     rung = resolve_conditions(conditions_name, sea_state)
     if real_world is not None:
         from curvitrack.errors import InputError
@@ -81,14 +89,20 @@ def prediction(
             "speed": speed,
             "vessel": vessel,
             "real_world": real_world,
-            "sea_state": rung.sea_state,
-            "disturbances": rung.disturbances.model_dump(),
-            "localisation": rung.localisation.model_dump(),
+            **prediction_values(rung),
         },
         source="study options",
     )
     overrides = predictor_overrides(lateral_drag)
-    result = run_prediction_study(settings, seed=seed, overrides=overrides)
+    result = run_prediction_study(
+        settings,
+        seed=seed,
+        overrides=overrides,
+        workers=workers,
+        scheduler=scheduler,
+        out=out,
+        restart=restart,
+    )
     written = write_outputs(out, result, settings)
     if as_json:
         click.echo(json.dumps(result.as_json(), indent=2))
