@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from curvitrack.cli import main
-from curvitrack.cli.conditions_option import chase_study_values
 from curvitrack.configbase import build_config
 from curvitrack.errors import InputError
 from curvitrack.io.poselog import read_pose_log
@@ -15,6 +14,7 @@ from curvitrack.sim.conditions import CONDITIONS, conditions
 from curvitrack.sim.disturbances import Disturbances
 from curvitrack.sim.vessel_presets import vessel_preset
 from curvitrack.studies.chase_study import ChaseStudyConfig
+from curvitrack.studies.ladder import chase_values
 
 
 def test_the_rungs_are_the_issue_table():
@@ -91,7 +91,7 @@ def test_bad_rung_is_a_one_line_error_with_exit_2(tmp_path, capsys):
 
 
 def test_the_chase_study_gets_the_rung_in_its_closed_loop():
-    config = build_config(ChaseStudyConfig, chase_study_values(conditions("rough")))
+    config = build_config(ChaseStudyConfig, chase_values(conditions("rough")))
     chase = config.chase_config(landing_time=12.0)
     assert chase.sea_state == "rough"
     assert chase.vessel_sim.disturbances == conditions("rough").disturbances

@@ -112,7 +112,6 @@ def chase(
     from curvitrack.errors import InputError
     from curvitrack.io.files import check_output_folder
     from curvitrack.sim.conditions import conditions
-    from curvitrack.studies.ladder import chase_values
     from curvitrack.studies.chase_study import (
         ChaseStudyConfig,
         run_chase_study,
@@ -120,6 +119,7 @@ def chase(
         write_outputs,
     )
     from curvitrack.studies.engine import check_workers
+    from curvitrack.studies.ladder import chase_values
 
     check_workers(workers, scheduler)
     check_output_folder(out)
