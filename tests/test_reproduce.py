@@ -9,6 +9,7 @@ from curvitrack.cli import main
 
 def test_reproduce_writes_one_report_with_both_studies(tmp_path, monkeypatch, capsys):
     import curvitrack.cli.reproduce as reproduce
+    import curvitrack.studies.reproduction as plan
 
     # the smallest honest run: a 20 s prediction case and one short chase attempt per method
     tiny = {
@@ -22,8 +23,11 @@ def test_reproduce_writes_one_report_with_both_studies(tmp_path, monkeypatch, ca
             "budget": 1,
         },
     }
+    tiny["real_world_chase"] = {"attempts": 1, "landing_window": (16.0, 16.0)}
     monkeypatch.setitem(reproduce.SIZES, "quick", tiny)
-    monkeypatch.setattr(reproduce, "SPEEDS", (3.0, 3.5))
+    monkeypatch.setattr(plan, "CHASE_SPEEDS", {"ideal": (3.0, 3.5), "vrx": (3.0,)})
+    monkeypatch.setattr(plan, "REAL_WORLD_PREDICTION", (("land-board", 3.0),))
+    monkeypatch.setattr(plan, "REAL_WORLD_CHASE", (("usv-5m", 3.0),))
     code = main(["reproduce", "--out", str(tmp_path), "--quick", "--no-progress"])
     assert code == 0
     out = capsys.readouterr().out
@@ -36,8 +40,13 @@ def test_reproduce_writes_one_report_with_both_studies(tmp_path, monkeypatch, ca
     assert "1.71 / 4.01 / 1.31" in text and "(0.67)" in text and "25/50" in text
     # every linked figure exists
     links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
-    # prediction; generalization; histogram and example per speed; the speeds side by side
-    assert len(links) == 1 + 1 + 2 * 2 + 1
+    # prediction, ladder, generalization; histogram and example per ideal speed; the speeds side
+    # by side; the real-world chase's histogram
+    assert len(links) == 1 + 1 + 1 + 2 * 2 + 1 + 1
+    assert "### On the ladder of conditions" in text and "| `rough` | 1 s | curvitrack |" in text
+    assert "## Chasing and landing on `vrx`" in text and "Goals at 3 m/s:" in text
+    assert "### Prediction: `land-board` at 3 m/s" in text
+    assert "### Chase: `usv-5m` at 3 m/s" in text
     assert [link for link in links if link.endswith("speeds.png")] == ["speeds.png"]
     for link in links:
         assert (tmp_path / link).read_bytes()[:4] == b"\x89PNG"

@@ -3,31 +3,33 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import click
 
 from curvitrack.cli.study_options import engine_options
 
-#: study sizes as config overrides of the prediction study (CaseSettings) and the chase study
-#: (ChaseStudyConfig). The default fits the 15-minute budget on the project's 2-core machine,
-#: --quick the 3-minute one (measured: docs/studies.md).
+#: study sizes as config overrides of the prediction study (CaseSettings), the chase study
+#: (ChaseStudyConfig; also on the real-world presets: ``real_world_chase``) and the
+#: leave-one-vessel-out study. What runs is fixed in curvitrack.studies.reproduction; the default
+#: size was chosen to finish in about half an hour on the project's 2-core machine on a slow day
+#: (measured: docs/studies.md), ``--attempts 50`` gives the paper's 50 attempts per speed.
 SIZES: dict[str, dict[str, dict]] = {
     "default": {
         "prediction": {"duration": 120.0},
-        "chase": {"attempts": 50},
+        "chase": {"attempts": 20},
+        "real_world_chase": {"attempts": 5},
         "generalization": {"cases_per_vessel": 3, "duration": 40.0, "budget": 3},
     },
     "quick": {
         "prediction": {"duration": 60.0},
-        "chase": {"attempts": 8},
+        "chase": {"attempts": 2},
+        "real_world_chase": {"attempts": 1},
         "generalization": {"cases_per_vessel": 1, "duration": 30.0, "budget": 1},
     },
 }
-#: vessel speeds of the chase study [m/s], fixed before they were measured: from 3 m/s, the
-#: paper's fastest water run (the study's default), in 0.5 m/s steps to 5 m/s, the paper's fastest
-#: chase; on the triangle the turn yaw rate is speed / 10 m, 0.3 to 0.5 rad/s.
-SPEEDS = (3.0, 3.5, 4.0, 4.5, 5.0)
 
 
 @click.command()
@@ -37,7 +39,7 @@ SPEEDS = (3.0, 3.5, 4.0, 4.5, 5.0)
     type=click.Path(file_okay=False, path_type=Path),
     help="Folder for report.md, prediction/ and chase/.",
 )
-@click.option("--quick", is_flag=True, help="A small run (under a minute on 2 cores).")
+@click.option("--quick", is_flag=True, help="A small run (a few minutes on 2 cores).")
 @click.option(
     "--attempts", type=int, default=None, help="Chase attempts per method (overrides the size)."
 )
@@ -54,95 +56,110 @@ def reproduce(
     scheduler: str | None,
     restart: bool,
 ) -> None:
-    """Run the paper's prediction and chase studies and write OUT/report.md.
+    """Run the paper's studies (prediction on three rungs, leave one vessel out, chase on ideal
+    and vrx, the real-world presets) and write OUT/report.md.
 
     An earlier OUT/report.md is removed before the studies start and the new one is written last,
     so that an interrupted run never leaves a report beside files it does not describe.
     """
-    from curvitrack.configbase import build_config
     from curvitrack.io.files import check_output_folder
-    from curvitrack.studies import prediction_study
-    from curvitrack.studies.chase_study import ChaseStudyConfig
-    from curvitrack.studies.chase_sweep import run_speed_sweep, write_sweep_outputs
     from curvitrack.studies.engine import Engine, check_workers
-    from curvitrack.studies.generalization import (
-        GeneralizationSettings,
-        run_generalization_study,
-    )
-    from curvitrack.studies.generalization import write_outputs as write_generalization
-    from curvitrack.studies.prediction_cases import CaseSettings
-    from curvitrack.studies.report import write_report
 
     size = SIZES["quick" if quick else "default"]
+    if attempts is not None and attempts < 1:
+        raise click.BadParameter("must be >= 1", param_hint="--attempts")
     check_workers(workers, scheduler)
-    engine = Engine(workers, scheduler)
-    click.get_current_context().call_on_close(engine.close)  # also after an error or Ctrl-C
-    workers = engine.workers
     check_output_folder(out)
     chase_values = {**size["chase"], "seed": seed}
     if attempts is not None:
         chase_values["attempts"] = attempts
-    chase_config = build_config(ChaseStudyConfig, chase_values, source="reproduce options")
-    attempts = chase_config.attempts
-    settings = build_config(CaseSettings, size["prediction"], source="reproduce options")
-    duration = settings.duration
     stale = out / "report.md"
     if stale.is_file():  # it describes the files this run replaces: an interrupted run keeps none
         stale.unlink()
         click.echo(f"removed the earlier {stale}; the new one is written when every study is done")
+    engine = Engine(workers, scheduler)
+    click.get_current_context().call_on_close(engine.close)  # also after an error or Ctrl-C
+    report = _run_all(
+        out, size, chase_values, engine, restart=restart, progress=not no_progress,
+        command=f"curvitrack reproduce --out {out}{' --quick' if quick else ''} "
+        f"--attempts {chase_values['attempts']} --workers {engine.workers} --seed {seed}",
+    )  # fmt: skip
+    click.echo(f"report: {report}")
 
+
+def _run_all(out: Path, size: dict, chase_values: dict, engine, **options) -> Path:
+    """Every study of :mod:`curvitrack.studies.reproduction` on ``engine``, then the report."""
+    from curvitrack.studies import reproduction as plan
+    from curvitrack.studies.ladder import ladder_table_markdown, write_ladder_figure
+    from curvitrack.studies.prediction_study import table_markdown
+    from curvitrack.studies.report import LadderSection, RealWorldSection, write_report
+
+    restart, progress, command = options["restart"], options["progress"], options["command"]
     timings: dict[str, float] = {}
-    start = time.perf_counter()
-    click.echo(f"prediction study: {settings.vessel} on the figure-8, {duration:g} s ...")
-    prediction = prediction_study.run_prediction_study(
-        settings, engine=engine, out=out / "prediction", restart=restart
-    )
-    prediction_files = prediction_study.write_outputs(out / "prediction", prediction, settings)
-    timings["prediction"] = time.perf_counter() - start
-
-    start = time.perf_counter()
-    lovo_settings = build_config(
-        GeneralizationSettings, size["generalization"], source="reproduce options"
-    )
-    click.echo(
-        f"generalization study: each vessel left out, {lovo_settings.cases_per_vessel} cases of "
-        f"{lovo_settings.duration:g} s per vessel, budget {lovo_settings.budget} ..."
-    )
-    lovo = run_generalization_study(
-        lovo_settings, engine=engine, out=out / "generalization", restart=restart
-    )
-    lovo_files = write_generalization(out / "generalization", lovo)
-    timings["generalization"] = time.perf_counter() - start
-
-    def announce(speed: float) -> None:
-        click.echo(
-            f"chase study at {speed:g} m/s: {attempts} attempts x "
-            f"{len(chase_config.methods)} methods ..."
+    with _timed(timings, "prediction (3 rungs)"):
+        ladder = plan.run_prediction_ladder(
+            size["prediction"], out, engine, restart=restart, say=click.echo
         )
-
-    points = run_speed_sweep(
-        chase_config,
-        SPEEDS,
+    ideal = ladder["ideal"]
+    results = {rung: run.result for rung, run in ladder.items()}
+    figure = write_ladder_figure(out / "prediction-ladder.png", results)
+    with _timed(timings, "generalization"):
+        lovo = _generalization(size, out, engine, restart)
+    with _timed(timings, "chase (ideal, vrx)"):
+        sweeps = plan.run_chase_rungs(
+            chase_values, out, engine, restart=restart, progress=progress, say=click.echo
+        )
+    with _timed(timings, "real-world scenarios"):
+        predictions = plan.run_real_world_prediction(
+            size["prediction"], out, engine, restart=restart, say=click.echo
+        )
+        chases = plan.run_real_world_chases(
+            {**size["real_world_chase"], "seed": chase_values["seed"]}, out, engine,
+            restart=restart, progress=progress, say=click.echo,
+        )  # fmt: skip
+    header = ideal.files["table.md"].read_text().split("|", 1)[0]
+    points, sweep_figure = sweeps["ideal"]
+    return write_report(
         out,
-        engine=engine,
-        restart=restart,
-        progress=not no_progress,
-        announce=announce,
-    )
-    timings.update({f"chase {p.speed:g} m/s": p.result.wall for p in points})
-    sweep_figure = write_sweep_outputs(out, points)["figure"] if len(points) > 1 else None
-
-    header = (prediction_files["table.md"]).read_text().split("|", 1)[0]
-    report = write_report(
-        out,
-        prediction_table=prediction_study.table_markdown(prediction),
+        prediction_table=table_markdown(ideal.result),
         prediction_header=header,
-        prediction_figure=prediction_files["figure"],
-        generalization=(lovo, lovo_files),
+        prediction_figure=ideal.files["figure"],
+        generalization=lovo,
         chases=points,
         sweep_figure=sweep_figure,
-        command=f"curvitrack reproduce --out {out}{' --quick' if quick else ''} "
-        f"--attempts {attempts} --workers {workers} --seed {seed}",
+        ladder=LadderSection(ladder_table_markdown(results), figure),
+        vrx_chases=sweeps.get("vrx"),
+        real_world=RealWorldSection(
+            [(f"`{r.settings.real_world}` at {r.settings.speed:g} m/s", table_markdown(r.result))
+             for r in predictions],
+            [(f"`{c.scenario}` at {c.speed:g} m/s", c.result, c.files) for c in chases],
+        ),
+        command=command,
         timings=timings,
     )
-    click.echo(f"report: {report}")
+
+
+def _generalization(size: dict, out: Path, engine, restart: bool):
+    from curvitrack.configbase import build_config
+    from curvitrack.studies.generalization import (
+        GeneralizationSettings,
+        run_generalization_study,
+        write_outputs,
+    )
+
+    settings = build_config(GeneralizationSettings, size["generalization"], "reproduce sizes")
+    click.echo(
+        f"generalization study: each vessel left out, {settings.cases_per_vessel} cases of "
+        f"{settings.duration:g} s per vessel, budget {settings.budget} ..."
+    )
+    result = run_generalization_study(
+        settings, engine=engine, out=out / "generalization", restart=restart
+    )
+    return result, write_outputs(out / "generalization", result)
+
+
+@contextmanager
+def _timed(timings: dict[str, float], name: str) -> Iterator[None]:
+    start = time.perf_counter()
+    yield
+    timings[name] = time.perf_counter() - start

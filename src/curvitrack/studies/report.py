@@ -117,6 +117,9 @@ def write_report(
     generalization: tuple[GeneralizationResult, dict[str, Path]] | None = None,
     chases: Sequence[SweepPoint],
     sweep_figure: Path | None = None,
+    ladder: LadderSection | None = None,
+    vrx_chases: tuple[Sequence[SweepPoint], Path | None] | None = None,
+    real_world: RealWorldSection | None = None,
     command: str,
     timings: dict[str, float],
 ) -> Path:
@@ -129,6 +132,9 @@ def write_report(
             files; chases: the chase study at each vessel speed with its
             written files (linked relative to ``out_dir``).
         sweep_figure: the figure of all chase studies against speed (``chase_sweep``), if any.
+        ladder: the prediction study on every rung (Table I per rung and the figure of the 1 s
+            error against the rung); vrx_chases: the chase against speed on ``vrx`` and its
+            figure; real_world: the real-world presets' prediction and chase studies.
         command: the command line that produced the report.
         timings: wall time per part [s].
     """
@@ -148,6 +154,7 @@ def write_report(
         "",
         f"![predictions]({_link(prediction_figure, out_dir)})",
         "",
+        *_ladder_section(ladder, out_dir),
         *_generalization_section(generalization, out_dir),
         "## Chasing and landing (paper Figs. 4, 5 and the landing counts)",
         "",
@@ -173,7 +180,85 @@ def write_report(
         ]
     for point in chases:
         lines += chase_section(point.result, point.files, out_dir)
+    lines += _vrx_section(vrx_chases, out_dir)
+    lines += _real_world_section(real_world, out_dir)
     return write_text(out_dir / "report.md", "\n".join(lines))
+
+
+@dataclass(frozen=True)
+class LadderSection:
+    """The prediction study on every rung: Table I per rung (Markdown) and the figure."""
+
+    table: str
+    figure: Path
+
+
+@dataclass(frozen=True)
+class RealWorldSection:
+    """The real-world presets: prediction tables (title, Markdown) and chase studies."""
+
+    predictions: Sequence[tuple[str, str]]
+    chases: Sequence[tuple[str, ChaseStudyResult, dict[str, Path]]]
+
+
+def _ladder_section(ladder: LadderSection | None, out_dir: Path) -> list[str]:
+    if ladder is None:
+        return []
+    return [
+        "### On the ladder of conditions",
+        "",
+        "The same case on each rung (docs/simulator.md, fixed before any run): `ideal` (waves "
+        "only), `vrx` (VRX's example world: wind 5 m/s with gusts, current 0.2 m/s, wave forces, "
+        "the UAV's localisation error) and `rough`. Nothing was tuned on them.",
+        "",
+        ladder.table.strip(),
+        "",
+        f"![error against the rung]({_link(ladder.figure, out_dir)})",
+        "",
+    ]
+
+
+def _vrx_section(
+    vrx: tuple[Sequence[SweepPoint], Path | None] | None, out_dir: Path
+) -> list[str]:
+    if vrx is None:
+        return []
+    points, figure = vrx
+    lines = [
+        "## Chasing and landing on `vrx` (wind, current, wave forces, UAV localisation error)",
+        "",
+        "The same study, seeds and landing requests on the `vrx` rung.",
+        "",
+        sweep_table_markdown(points),
+        "",
+    ]
+    if figure is not None:
+        lines += [f"![chase against speed on vrx]({_link(figure, out_dir)})", ""]
+    for point in points:
+        goals = chase_goals(point.result)
+        lines += [f"Goals at {point.speed:g} m/s:", "", "| goal | measured | met |"]
+        lines += ["|---|---|---|"]
+        lines += [f"| {g.name} | {g.measured} | {'yes' if g.met else 'NO'} |" for g in goals]
+        lines.append("")
+    return lines
+
+
+def _real_world_section(real_world: RealWorldSection | None, out_dir: Path) -> list[str]:
+    if real_world is None:
+        return []
+    lines = [
+        "## The paper's real-world scenarios (presets, docs/simulator.md)",
+        "",
+        "A board dragged by a running person (`land-board`), an inflatable towed behind a "
+        "paddle-driven boat (`towed-dinghy`) and a 4.5 m USV (`usv-5m`), ideal conditions.",
+        "",
+    ]
+    for title, table in real_world.predictions:
+        lines += [f"### Prediction: {title}", "", table.strip(), ""]
+    for title, result, files in real_world.chases:
+        lines += [f"### Chase: {title}", "", chase_table(result), ""]
+        lines += [f"![turn distances, {title}]({_link(files['histogram'], out_dir)})", ""]
+    return lines
 
 
 def _generalization_section(
