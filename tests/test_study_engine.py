@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from curvitrack.cli import main
-from curvitrack.errors import InputError
-from curvitrack.studies.engine import Attempt, AttemptsFailed, Engine
+from curvitrack.errors import AttemptsFailed, InputError
+from curvitrack.studies.engine import Attempt, Engine
 from curvitrack.studies.statistics import clopper_pearson_upper
 from curvitrack.studies.store import open_store
 

@@ -14,7 +14,7 @@ import sys
 import click
 
 from curvitrack import __version__
-from curvitrack.errors import InputError
+from curvitrack.errors import AttemptsFailed, InputError
 
 #: command name -> "module:attribute" of its click command (modules under curvitrack.cli).
 COMMANDS: dict[str, str] = {
@@ -65,6 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as error:
         click.echo(f"error: {error}", err=True)
         return 2
+    except AttemptsFailed as error:  # stored with their tracebacks; a rerun retries them
+        click.echo(f"error: {error}", err=True)
+        return 1
     except (click.exceptions.Abort, KeyboardInterrupt):  # click turns Ctrl-C into Abort
         click.echo("interrupted: outputs are whole or not written", err=True)
         return 130

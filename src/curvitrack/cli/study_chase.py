@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from curvitrack.cli.conditions_option import conditions_option
-from curvitrack.cli.study_options import engine_options
+from curvitrack.cli.study_options import config_file_option, engine_options
 
 _DEFAULT = click.core.ParameterSource.DEFAULT
 
@@ -72,13 +72,9 @@ def _parse_speeds(
     help="Where each attempt's UAV starts: already following (above the deck with its velocity; "
     "the paper's protocol), or hovering ahead of the deck (it must acquire and catch it first).",
 )
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="TOML file of study settings (the fields of ChaseStudyConfig, e.g. a [chase.mission] "
-    "table with view_margin = 0.0); options given on the command line override it.",
+@config_file_option(
+    "study settings (the fields of ChaseStudyConfig, e.g. a [chase.mission] table with "
+    "view_margin = 0.0)"
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")

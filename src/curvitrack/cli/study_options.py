@@ -1,11 +1,24 @@
-"""The study engine's options, shared by every study command and ``reproduce``."""
+"""Options shared by the study commands: the study engine's (also ``reproduce``) and the study
+settings file."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import click
+
+
+def config_file_option(what: str) -> Callable[..., Any]:
+    """``--config FILE``: a TOML file of ``what`` (the settings' fields, named in the help)."""
+    return click.option(
+        "--config",
+        "config_file",
+        type=click.Path(dir_okay=False, path_type=Path),
+        default=None,
+        help=f"TOML file of {what}; options given on the command line override it.",
+    )
 
 
 def engine_options(command: Callable[..., Any]) -> Callable[..., Any]:

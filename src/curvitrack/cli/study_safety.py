@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from curvitrack.cli.study_options import engine_options
+from curvitrack.cli.study_options import config_file_option, engine_options
 
 
 @click.command()
@@ -20,13 +20,9 @@ from curvitrack.cli.study_options import engine_options
 )
 @click.option("--attempts", type=int, default=None, help="Attempts per method [default: 3000].")
 @click.option("--seed", type=int, default=None, help="Base seed (attempt i: +i) [default: 0].")
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="TOML file of campaign settings (the fields of SafetyConfig: the chase study's, e.g. "
-    "speed, sea_state, methods); --attempts and --seed override it.",
+@config_file_option(
+    "campaign settings (the fields of SafetyConfig: the chase study's, e.g. speed, sea_state, "
+    "methods)"
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the rates and percentiles as JSON.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")

@@ -35,7 +35,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from curvitrack.errors import InputError
+from curvitrack.errors import AttemptsFailed, InputError
 from curvitrack.studies.store import Row, StudyStore
 
 #: result -> (outcome, metrics as JSON-able dict): what the store's columns show of a payload.
@@ -55,10 +55,6 @@ class Attempt:
     method: str = ""
     speed: float | None = None
     rung: str = ""
-
-
-class AttemptsFailed(RuntimeError):
-    """Some attempts raised; their tracebacks are in the logs named by the message."""
 
 
 @contextmanager

@@ -71,7 +71,13 @@ class RealWorldChase:
 
 
 def prediction_folder(out: Path, rung: str) -> Path:
+    """The prediction study's folder on ``rung`` (``ideal``: ``prediction/``, as before)."""
     return out / ("prediction" if rung == "ideal" else f"prediction-{rung}")
+
+
+def real_world_folder(out: Path, scenario: str, speed: float) -> Path:
+    """The folder of a real-world preset's studies at ``speed`` [m/s]."""
+    return out / "real-world" / f"{scenario}-{speed:g}ms"
 
 
 def run_prediction_ladder(
@@ -98,7 +104,7 @@ def run_real_world_prediction(
             CaseSettings, {**values, "real_world": scenario, "speed": speed}, "reproduce sizes"
         )
         say(f"prediction study on `{scenario}` at {speed:g} m/s ...")
-        folder = out / "real-world" / f"{scenario}-{speed:g}ms" / "prediction"
+        folder = real_world_folder(out, scenario, speed) / "prediction"
         runs.append(_prediction(settings, folder, engine, restart))
     return runs
 
@@ -167,7 +173,7 @@ def run_real_world_chases(
             ChaseStudyConfig, {**values, "scenario": scenario, "speed": speed}, "reproduce sizes"
         )
         say(f"chase study on `{scenario}` at {speed:g} m/s: {config.attempts} attempts ...")
-        folder = out / "real-world" / f"{scenario}-{speed:g}ms" / "chase"
+        folder = real_world_folder(out, scenario, speed) / "chase"
         result = run_chase_study(
             config, engine=engine, out=folder, restart=restart, progress=progress
         )
