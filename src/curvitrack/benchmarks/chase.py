@@ -1,10 +1,10 @@
 """``curvitrack bench sim`` (alias ``bench chase``): real-time factor of the closed loop (vessel,
 camera, predictor, mission, MPC, quadrotor), one core.
 
-Target: real-time factor >= 20 including MPC and predictor (issue 13 asks >= 100). Prints the
-median of several seeded runs (simulated seconds per wall second, and per CPU second of the
-process: steadier on a shared machine), and the median MPC solve time of one run. ``--json``
-prints ``{"real_time_factor": r, ...}``.
+Target: real-time factor >= 20 including MPC and predictor (for study campaigns: >= 100).
+Prints the median of several seeded runs (simulated seconds per wall second, and per CPU
+second of the process: steadier on a shared machine), and the median MPC solve time of one
+run. ``--json`` prints ``{"real_time_factor": r, ...}``.
 
 ``--baseline SRC`` times another source tree (e.g. ``../main/src``, a clean checkout of main)
 beside this one in the same run: every timed run is a fresh process (a short warm-up chase, then

@@ -17,7 +17,7 @@ heights).
 Times are whole ``LandingMPC.solve`` calls (validation, QP set-up and solve, rollout); the
 ``*qp_median_ms`` keys are the part inside the QP solver (``MPCResult.qp_time_s``: data update and
 solve), which compares the solvers without the Python work that every solver shares; the
-``*solve_qp_ratio`` keys are the median of the per-step ratio solve / qp time (issue 13's goal:
+``*solve_qp_ratio`` keys are the median of the per-step ratio solve / qp time (the target:
 at most 2).
 """
 

@@ -38,7 +38,7 @@ LAUNCH_FOLDER = Path(__file__).parent / "launch"
 #: node parameters and their defaults (docs/ros.md)
 DEFAULT_RATE_HZ = 50.0
 DEFAULT_FRAME = "world"
-#: no odometry for this long [s]: zero velocity (the issue's safety rule)
+#: no odometry for this long [s]: zero velocity (docs/ros.md, "Safety")
 DEFAULT_ODOM_TIMEOUT = 0.2
 #: wall-time samples kept for ~timing
 TIMING_SAMPLES = 100_000

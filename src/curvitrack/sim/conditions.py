@@ -1,8 +1,8 @@
-"""The ladder of conditions (issue 12): ``ideal``, ``vrx``, ``rough``, fixed before any run.
+"""The ladder of conditions: ``ideal``, ``vrx``, ``rough``, fixed before any run.
 
 Each rung is a :class:`Conditions`: the waves, the disturbances on the hull
 (:mod:`curvitrack.sim.disturbances`) and the UAV's localisation error
-(:mod:`curvitrack.sim.localisation`). The values are the issue's table, set in advance and never
+(:mod:`curvitrack.sim.localisation`). The values were set in advance and never
 tuned; docs/simulator.md ("The ladder of conditions") lists them with their sources. ``ideal`` is
 today's world (and the default everywhere), so every earlier number stays reproducible.
 Directions are drawn per seed except the wind of ``vrx`` (toward 240 deg, VRX's example world).

@@ -37,7 +37,7 @@ from curvitrack.io.poselog import PoseLog
 
 
 class LocalisationErrorConfig(Config):
-    """The UAV state estimate's errors (issue 12's ladder gives the values of each rung)."""
+    """The UAV state estimate's errors (each rung's values: docs/simulator.md, the ladder)."""
 
     position_sigma: float = Field(
         0.0, ge=0.0, description="std of the position error per axis (x, y, z) [m]"

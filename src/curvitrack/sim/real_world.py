@@ -45,16 +45,20 @@ from curvitrack.sim.world import VesselSimConfig, _trajectory
 
 
 class LandBoardConfig(Config):
-    """The land board dragged by a runner (issue 12's numbers; docs/simulator.md)."""
+    """The land board dragged by a runner (docs/simulator.md, "Real-world scenarios")."""
 
-    max_speed: float = Field(5.0, gt=0.0, description="the runner's top speed [m/s] (issue 12)")
+    max_speed: float = Field(
+        5.0, gt=0.0, description="the runner's top speed [m/s] (docs/simulator.md)"
+    )
     min_speed_fraction: float = Field(
         0.3, ge=0.0, le=1.0, description="lowest target speed as a fraction of the run's speed"
     )
     max_acceleration: float = Field(
-        3.0, gt=0.0, description="speed changes up to +-3 m/s^2 (issue 12)"
+        3.0, gt=0.0, description="speed changes up to +-3 m/s^2 (docs/simulator.md)"
     )
-    max_turn_rate: float = Field(1.5, gt=0.0, description="turn rate up to +-1.5 rad/s (issue 12)")
+    max_turn_rate: float = Field(
+        1.5, gt=0.0, description="turn rate up to +-1.5 rad/s (docs/simulator.md)"
+    )
     turn_rate_change: float = Field(
         3.0, gt=0.0, description="how fast the runner changes the turn rate [rad/s^2] (our choice)"
     )
@@ -75,7 +79,9 @@ class LandBoardConfig(Config):
 class TowConfig(Config):
     """The dinghy on its tow line behind a paddle boat (our choices; docs/simulator.md)."""
 
-    max_speed: float = Field(2.0, gt=0.0, description="the tow boat's top speed [m/s] (issue 12)")
+    max_speed: float = Field(
+        2.0, gt=0.0, description="the tow boat's top speed [m/s] (docs/simulator.md)"
+    )
     line_length: float = Field(6.0, gt=0.0, description="unstretched tow line [m]")
     stiffness: float = Field(
         400.0, gt=0.0, description="line stiffness [N/m]: an elastic (bungee-type) tow line"
@@ -100,7 +106,9 @@ class RealWorldConfig(Config):
     land_board: LandBoardConfig = Field(default_factory=LandBoardConfig)
     tow: TowConfig = Field(default_factory=TowConfig)
     usv_max_speed: float = Field(
-        3.0, gt=0.0, description="usv-5m: the speed the 4-5 m USV runs at, up to [m/s] (issue 12)"
+        3.0,
+        gt=0.0,
+        description="usv-5m: the speed the 4-5 m USV runs at, up to [m/s] (docs/simulator.md)",
     )
     vessel_sim: VesselSimConfig = Field(
         default_factory=VesselSimConfig, description="step size and the disturbances on the hulls"

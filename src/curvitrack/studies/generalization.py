@@ -402,7 +402,7 @@ def run_generalization_study(
 
 # ------------------------------------------------------------------------------ outputs
 def goals_markdown(result: GeneralizationResult) -> str:
-    """The issue's goals per left-out vessel, with the ratios that decide them."""
+    """The goals per left-out vessel, with the ratios that decide them."""
     lines = [
         "| left out | horizon | CT / LKF (goal <= 0.6) | CT / fixed CT (goal <= 0.8) "
         "| CT / UKF | CT below UKF |",
