@@ -96,3 +96,13 @@ def test_sim_ros_without_a_master_is_a_one_line_error(capsys, monkeypatch):
     assert ("no ROS master at" in err or "is not importable" in err) and err.count("\n") == 1
     assert main(["sim-ros", "--speed", "30"]) == 2  # the chase is checked first
     assert "more than vessel 'fast' can hold" in capsys.readouterr().err
+
+
+def test_sim_ros_takes_a_rung_of_the_ladder(capsys, monkeypatch):
+    monkeypatch.setenv("ROS_MASTER_URI", f"http://127.0.0.1:{free_port()}/")
+    assert main(["sim-ros", "--conditions", "nope"]) == 2
+    assert "unknown conditions 'nope'" in capsys.readouterr().err
+    # a known rung builds and checks its chase before ROS is needed
+    assert main(["sim-ros", "--conditions", "vrx", "--speed", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "no ROS master at" in err or "is not importable" in err

@@ -7,6 +7,8 @@ import json
 
 import click
 
+from curvitrack.cli.conditions_option import conditions_option
+
 
 @click.command("sim-ros")
 @click.option(
@@ -18,6 +20,7 @@ import click
 )
 @click.option("--attempt", type=int, default=0, show_default=True, help="The study's attempt.")
 @click.option("--landing-time", type=float, default=None, help="Override the request time [s].")
+@conditions_option
 @click.option("--sea-state", default=None, help="Override the study's sea state (e.g. calm).")
 @click.option("--speed", type=float, default=None, help="Override the vessel speed [m/s].")
 @click.option(
@@ -31,20 +34,26 @@ import click
 @click.option("--autopilot", default="/curvitrack", show_default=True, help="Autopilot node.")
 @click.option("--timeout", type=float, default=60.0, show_default=True, help="Wait for it [s].")
 def sim_ros(
-    config_path, attempt, landing_time, sea_state, speed, real_time_factor, rate, autopilot,
-    timeout,
+    config_path, attempt, landing_time, conditions_name, sea_state, speed, real_time_factor, rate,
+    autopilot, timeout,
 ) -> None:  # fmt: skip
     """Run one chase of `study chase` over ROS: publish /clock, the marker pose and the UAV's
     odometry, fly the autopilot's cmd_vel; print the outcome as JSON. Needs a roscore."""
-    from curvitrack.configbase import build_config, load_config, require_finite
+    from curvitrack.configbase import build_config, load_config, merge_values, require_finite
     from curvitrack.errors import InputError
     from curvitrack.ros.master import require_master
     from curvitrack.sim.chase_config import check_chase
+    from curvitrack.sim.conditions import conditions
     from curvitrack.studies.chase_study import ChaseStudyConfig
+    from curvitrack.studies.ladder import chase_values
 
     study = load_config(ChaseStudyConfig, config_path) if config_path else ChaseStudyConfig()
     overrides = {"sea_state": sea_state, "speed": speed}
-    values = study.model_dump() | {k: v for k, v in overrides.items() if v is not None}
+    values = study.model_dump()
+    source = click.get_current_context().get_parameter_source("conditions_name")
+    if source is not click.core.ParameterSource.DEFAULT:  # a rung given: its waves and pushes
+        values = merge_values(values, chase_values(conditions(conditions_name)))
+    values |= {k: v for k, v in overrides.items() if v is not None}
     study = build_config(ChaseStudyConfig, values, source="sim-ros")
     if attempt < 0:
         raise InputError(f"--attempt must be >= 0, got {attempt}")
