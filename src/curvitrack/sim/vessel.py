@@ -140,18 +140,32 @@ class VesselModel:
         x, y, psi, u, v, r, fl, fr = state
         if self._lag <= 0.0:
             fl, fr = cl, cr
-        f, held = self._rates, (cl, cr, steer, dx_, dy_, dn_, cx_, cy_)
-        start = (x, y, psi, u, v, r, fl, fr)
-        k1 = f(*start, *held)
-        k2 = f(*_advanced(start, k1, 0.5 * dt), *held)
-        k3 = f(*_advanced(start, k2, 0.5 * dt), *held)
-        k4 = f(*_advanced(start, k3, dt), *held)
+        f, h = self._rates, 0.5 * dt
+        held = (cl, cr, steer, dx_, dy_, dn_, cx_, cy_)  # inputs held over the step
+        # the four RK4 stages written out: a generic tuple loop cost ~40 % of a vessel run
+        a1, b1, c1, d1, e1, g1, p1, q1 = f(x, y, psi, u, v, r, fl, fr, *held)
+        a2, b2, c2, d2, e2, g2, p2, q2 = f(
+            x + h * a1, y + h * b1, psi + h * c1, u + h * d1, v + h * e1, r + h * g1,
+            fl + h * p1, fr + h * q1, *held,
+        )  # fmt: skip
+        a3, b3, c3, d3, e3, g3, p3, q3 = f(
+            x + h * a2, y + h * b2, psi + h * c2, u + h * d2, v + h * e2, r + h * g2,
+            fl + h * p2, fr + h * q2, *held,
+        )  # fmt: skip
+        a4, b4, c4, d4, e4, g4, p4, q4 = f(
+            x + dt * a3, y + dt * b3, psi + dt * c3, u + dt * d3, v + dt * e3, r + dt * g3,
+            fl + dt * p3, fr + dt * q3, *held,
+        )  # fmt: skip
         w = dt / 6.0
         return VesselState(
-            *(
-                s + w * (a + 2.0 * (b + c) + d)
-                for s, a, b, c, d in zip(start, k1, k2, k3, k4, strict=True)
-            )
+            x + w * (a1 + 2.0 * (a2 + a3) + a4),
+            y + w * (b1 + 2.0 * (b2 + b3) + b4),
+            psi + w * (c1 + 2.0 * (c2 + c3) + c4),
+            u + w * (d1 + 2.0 * (d2 + d3) + d4),
+            v + w * (e1 + 2.0 * (e2 + e3) + e4),
+            r + w * (g1 + 2.0 * (g2 + g3) + g4),
+            fl + w * (p1 + 2.0 * (p2 + p3) + p4),
+            fr + w * (q1 + 2.0 * (q2 + q3) + q4),
         )
 
     # --- analytic helpers -------------------------------------------------------------------
@@ -240,8 +254,3 @@ def _rate_function(model: VesselModel):
         return (u * c - v * s, u * s + v * c, r, u_dot, v_dot, r_dot, dfl, dfr)
 
     return rates
-
-
-def _advanced(state: Sequence[float], rates: Sequence[float], h: float) -> tuple[float, ...]:
-    """One RK4 stage's state: ``state + h * rates``, entry by entry."""
-    return tuple(value + h * rate for value, rate in zip(state, rates, strict=True))
