@@ -41,7 +41,7 @@ from curvitrack.sim.vessel import VesselModel, VesselState
 from curvitrack.sim.vessel_presets import vessel_preset
 from curvitrack.sim.waves import DeckMotion, WaveField
 from curvitrack.sim.waves import sea_state as sea_state_config
-from curvitrack.sim.world import VesselSimConfig, _trajectory
+from curvitrack.sim.world import VesselKinematics, VesselSimConfig, _trajectory
 
 
 class LandBoardConfig(Config):
@@ -211,7 +211,7 @@ def simulate_real_world(
     )
 
 
-class LandBoardSimulator:
+class LandBoardSimulator(VesselKinematics):
     """The land board (module docstring), advanced one step at a time like
     :class:`~curvitrack.sim.world.VesselSimulator` (``state``, ``t``, ``heading``,
     ``velocity_world``, ``deck()``, ``deck_size``, ``step(dt)``).
@@ -279,13 +279,9 @@ class LandBoardSimulator:
         return self.state
 
     @property
-    def heading(self) -> float:
-        """Heading [rad], wrapped to [-pi, pi)."""
-        return float(wrap_to_pi(self.state.heading))
-
-    @property
     def velocity_world(self) -> tuple[float, float]:
-        """World-frame velocity (vx, vy) [m/s]: along the direction of travel."""
+        """World-frame velocity (vx, vy) [m/s]: along the direction of travel (the board slips:
+        its heading is not its course)."""
         return self._u * math.cos(self._course), self._u * math.sin(self._course)
 
     def deck(self) -> DeckMotion:
@@ -352,7 +348,7 @@ def tow_force(
     return fu, fv, bow * fv
 
 
-class TowedDinghySimulator:
+class TowedDinghySimulator(VesselKinematics):
     """The towed dinghy (module docstring), advanced one step at a time like
     :class:`~curvitrack.sim.world.VesselSimulator`; ``speed`` is the tow boat's mean speed."""
 
@@ -403,18 +399,6 @@ class TowedDinghySimulator:
         self.state = self.model.step(state, (0.0, 0.0), dt, push)
         self.t += dt
         return self.state
-
-    @property
-    def heading(self) -> float:
-        """Heading [rad], wrapped to [-pi, pi)."""
-        return float(wrap_to_pi(self.state.heading))
-
-    @property
-    def velocity_world(self) -> tuple[float, float]:
-        """World-frame (ENU) velocity (vx, vy) [m/s]."""
-        s = self.state
-        c, sn = math.cos(s.heading), math.sin(s.heading)
-        return s.surge * c - s.sway * sn, s.surge * sn + s.sway * c
 
     def deck(self) -> DeckMotion:
         """The deck's wave motion now (zeros on flat water)."""

@@ -90,7 +90,26 @@ def check_speed(
     return speed
 
 
-class VesselSimulator:
+class VesselKinematics:
+    """The heading and world velocity of a stepping simulator's ``state`` (:class:`VesselState`),
+    shared by :class:`VesselSimulator` and the real-world presets' simulators."""
+
+    state: VesselState
+
+    @property
+    def heading(self) -> float:
+        """Heading [rad], wrapped to [-pi, pi)."""
+        return float(wrap_to_pi(self.state.heading))
+
+    @property
+    def velocity_world(self) -> tuple[float, float]:
+        """World-frame (ENU) velocity (vx, vy) [m/s]."""
+        s = self.state
+        vx, vy = body_to_world_xy(s.heading, s.surge, s.sway)
+        return float(vx), float(vy)
+
+
+class VesselSimulator(VesselKinematics):
     """A vessel following a path in a wave field, advanced one step at a time.
 
     Args:
@@ -162,18 +181,6 @@ class VesselSimulator:
         return self.state
 
     # --- the current state, in the frames the rest of the simulator uses ---------------------
-
-    @property
-    def heading(self) -> float:
-        """Heading [rad], wrapped to [-pi, pi)."""
-        return float(wrap_to_pi(self.state.heading))
-
-    @property
-    def velocity_world(self) -> tuple[float, float]:
-        """World-frame (ENU) velocity (vx, vy) [m/s]."""
-        s = self.state
-        vx, vy = body_to_world_xy(s.heading, s.surge, s.sway)
-        return float(vx), float(vy)
 
     @property
     def deck_size(self) -> tuple[float, float]:
