@@ -229,3 +229,8 @@ def test_the_safety_campaign_reports_rates_bounds_and_distributions(reference, t
     assert set(curvitrack["touchdown_speed"]) == {"unit", "n", "p50", "p95", "p99"}
     assert (out / "safety_histograms.png").read_bytes()[:4] == b"\x89PNG"
     assert "crash rate" in (out / "safety.md").read_text()
+    # the default world is the ladder's vrx rung: its wind, current and UAV localisation error
+    assert "conditions vrx" in (out / "safety.md").read_text()
+    chase = report["config"]["chase"]
+    assert chase["vessel_sim"]["disturbances"]["wind"]["mean_speed"] == 5.0
+    assert chase["localisation"]["position_sigma"] == 0.2

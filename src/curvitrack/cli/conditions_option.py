@@ -5,15 +5,21 @@ from __future__ import annotations
 
 import click
 
-#: ``--conditions``: the rung of the ladder; ``ideal`` keeps every earlier result.
-conditions_option = click.option(
-    "--conditions",
-    "conditions_name",
-    default="ideal",
-    show_default=True,
-    help="Ladder of conditions fixed in advance: ideal (waves only), vrx (VRX example world: "
-    "wind, gusts, current, wave forces, UAV localisation error), rough (docs/simulator.md).",
-)
+
+def conditions_option_with(default: str):
+    """``--conditions``: the rung of the ladder, with ``default`` when it is not given."""
+    return click.option(
+        "--conditions",
+        "conditions_name",
+        default=default,
+        show_default=True,
+        help="Ladder of conditions fixed in advance: ideal (waves only), vrx (VRX example world: "
+        "wind, gusts, current, wave forces, UAV localisation error), rough (docs/simulator.md).",
+    )
+
+
+#: ``--conditions`` of the simulating commands; ``ideal`` keeps every earlier result.
+conditions_option = conditions_option_with("ideal")
 
 #: ``--sea-state``: the waves, replacing the rung's.
 sea_state_option = click.option(

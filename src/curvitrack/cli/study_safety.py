@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from curvitrack.cli.conditions_option import conditions_option_with
 from curvitrack.cli.study_options import config_file_option, engine_options
 
 
@@ -24,6 +25,7 @@ from curvitrack.cli.study_options import config_file_option, engine_options
     "campaign settings (the fields of SafetyConfig: the chase study's, e.g. speed, sea_state, "
     "methods)"
 )
+@conditions_option_with("vrx")
 @click.option("--json", "as_json", is_flag=True, help="Print the rates and percentiles as JSON.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @engine_options
@@ -32,6 +34,7 @@ def safety(
     attempts: int | None,
     seed: int | None,
     config_file: Path | None,
+    conditions_name: str,
     as_json: bool,
     no_progress: bool,
     workers: int | None,
@@ -39,10 +42,15 @@ def safety(
     restart: bool,
 ) -> None:
     """Crash, miss and abort rates with exact upper bounds, and touchdown distributions, of
-    CurviTrack and the 12D LKF at 4 m/s (one configuration, thousands of attempts)."""
+    CurviTrack and the 12D LKF at 4 m/s (one configuration, thousands of attempts).
+
+    --conditions picks the rung of the ladder (default vrx: wind, current, wave forces and the
+    UAV's localisation error; docs/simulator.md); a --config file's fields override the rung's."""
     from curvitrack.configbase import build_config, merge_values, read_toml
     from curvitrack.io.files import check_output_folder
+    from curvitrack.sim.conditions import conditions
     from curvitrack.studies.engine import check_workers
+    from curvitrack.studies.ladder import chase_values
     from curvitrack.studies.safety import (
         SafetyConfig,
         run_safety,
@@ -52,10 +60,12 @@ def safety(
 
     check_workers(workers, scheduler)
     check_output_folder(out)
+    rung = chase_values(conditions(conditions_name))
     given = {k: v for k, v in {"attempts": attempts, "seed": seed}.items() if v is not None}
     from_file = read_toml(config_file) if config_file is not None else {}
     source = f"{config_file} and campaign options" if config_file else "campaign options"
-    config = build_config(SafetyConfig, merge_values(from_file, given), source=source)
+    values = merge_values(merge_values(rung, from_file), given)
+    config = build_config(SafetyConfig, values, source=source)
     result = run_safety(
         config, out, workers=workers, scheduler=scheduler, restart=restart,
         progress=not no_progress,

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from curvitrack.sim.conditions import Conditions
+from curvitrack.studies.chase_study import ChaseStudyConfig
 from curvitrack.studies.prediction_study import PAPER_TABLE, StudyResult
 
 #: the rungs in order of difficulty (sim/conditions.py)
@@ -40,6 +41,19 @@ def chase_values(rung: Conditions) -> dict[str, Any]:
             "localisation": rung.localisation.model_dump(),
         },
     }
+
+
+def chase_rung(config: ChaseStudyConfig) -> str:
+    """The name of the rung whose waves, hull disturbances and UAV error ``config`` has, or
+    "custom" if it matches none (for the reports' headings)."""
+    from curvitrack.sim.conditions import conditions
+
+    world = (config.sea_state, config.chase.vessel_sim.disturbances, config.chase.localisation)
+    for name in RUNGS:
+        rung = conditions(name)
+        if world == (rung.sea_state, rung.disturbances, rung.localisation):
+            return name
+    return "custom"
 
 
 def ladder_table_markdown(results: Mapping[str, StudyResult]) -> str:

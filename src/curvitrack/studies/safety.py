@@ -166,8 +166,11 @@ def safety_markdown(result: SafetyResult) -> str:
     """The rates table and the distributions table."""
     c = result.config
     level = f"{100 * c.confidence:g} %"
+    from curvitrack.studies.ladder import chase_rung
+
     lines = [
-        f"# Safety campaign: {c.vessel} at {c.speed:g} m/s, sea state {c.sea_state}, seed {c.seed}",
+        f"# Safety campaign: {c.vessel} at {c.speed:g} m/s, conditions {chase_rung(c)} (sea state "
+        f"{c.sea_state}), seed {c.seed}",
         "",
         f"| method | attempts | crashed | missed | aborted | crash rate, {level} upper bound "
         f"| miss rate, bound | abort rate, bound |",
