@@ -16,7 +16,8 @@ import pytest
 
 from curvitrack.cli import main
 from curvitrack.errors import AttemptsFailed, InputError
-from curvitrack.studies.engine import Attempt, Engine
+from curvitrack.studies.chase_study import ChaseStudyConfig, attempts_of
+from curvitrack.studies.engine import Attempt, Engine, submission_order
 from curvitrack.studies.statistics import clopper_pearson_upper
 from curvitrack.studies.store import open_store
 
@@ -37,7 +38,21 @@ def fails(scale: float, seed: int) -> np.ndarray:
 
 
 def attempts(function=draw) -> list[Attempt]:
-    return [Attempt(f"{i:03d}", function, (i,), seed=i, method="m") for i in range(8)]
+    # costs out of attempt order: the cluster runs them in another order than the attempts'
+    return [
+        Attempt(f"{i:03d}", function, (i,), seed=i, method="m", cost=i % 3) for i in range(8)
+    ]
+
+
+def test_a_cluster_gets_the_costliest_attempts_first_ties_in_their_order():
+    order = [a.seed for a in submission_order(attempts())]
+    assert order == [2, 5, 1, 4, 7, 0, 3, 6]
+
+
+def test_a_chase_attempt_costs_its_landing_request_time():
+    config = ChaseStudyConfig(attempts=3)
+    costs = [a.cost for a in attempts_of(config)]
+    assert costs == [config.landing_time(i) for i in range(3) for _ in config.methods]
 
 
 def describe(payload) -> tuple[str, dict]:

@@ -363,6 +363,7 @@ def attempts_of(config: ChaseStudyConfig, example_index: int = 0) -> list[Attemp
             method=method,
             speed=config.speed,
             rung=config.sea_state,
+            cost=config.landing_time(index),  # the following before the request dominates
         )
         for index in range(config.attempts)
         for method in config.methods

@@ -46,7 +46,10 @@ Describe = Callable[[Any], tuple[str, dict]]
 class Attempt:
     """One unit of work: ``function(*args)`` (``function(shared, *args)`` when the run has
     shared data) returns the payload stored under ``key``; the other fields fill the store's
-    columns (``seed``: the attempt's own seed; ``speed`` [m/s]; ``rung``: sea state or rung)."""
+    columns (``seed``: the attempt's own seed; ``speed`` [m/s]; ``rung``: sea state or rung).
+    ``cost`` is the attempt's expected run time in any unit common to one run (e.g. simulated
+    seconds): a cluster starts the costliest first, so that no worker is left with a long
+    attempt while the others idle at the end (longest-processing-time-first)."""
 
     key: str
     function: Callable[..., Any]
@@ -55,6 +58,7 @@ class Attempt:
     method: str = ""
     speed: float | None = None
     rung: str = ""
+    cost: float = 1.0
 
 
 @contextmanager
@@ -209,13 +213,14 @@ class Engine:
         from distributed import as_completed
 
         pending: dict[Any, Attempt] = {}
+        todo = submission_order(todo)
         try:
             with sigint_as_flag() as interrupted:  # from the start: Ctrl-C while workers start
                 client = self.client()
                 if interrupted.is_set():
                     raise KeyboardInterrupt
                 head = self._scatter(client, shared)
-                futures = client.map(  # one graph update for all of them
+                futures = client.map(  # one graph update; Dask runs them in this order
                     _call,
                     [a.function for a in todo],
                     [a.args for a in todo],
@@ -243,6 +248,12 @@ class Engine:
                 self._client.cancel(list(pending), force=True)
             self.close()
             raise
+
+
+def submission_order(todo: Sequence[Attempt]) -> list[Attempt]:
+    """The attempts costliest first (equal costs in their given order): Dask runs the tasks of
+    one submission first in, first out (its scheduling policy), so long attempts start early."""
+    return sorted(todo, key=lambda a: -a.cost)
 
 
 @contextmanager
