@@ -10,7 +10,9 @@
   set (CI has the data, so a missing folder is a broken checkout, not a reason to pass).
 - Hypothesis runs without its per-example deadline and its too-slow health check (both
   wall-clock limits) and derandomized (the same examples on every run); each test keeps its own
-  example budget.
+  example budget. ``pytest --fuzz N`` is the longer search: N examples per property test of the
+  fuzz campaign (tests/test_fuzz_*.py, ``CURVITRACK_FUZZ_EXAMPLES``), randomized (a failure
+  prints the seed that reproduces it: ``--hypothesis-seed``).
 """
 
 from __future__ import annotations
@@ -37,7 +39,23 @@ settings.register_profile(
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],
 )
+settings.register_profile(
+    "curvitrack-fuzz", parent=settings.get_profile("curvitrack"), derandomize=False
+)
 settings.load_profile("curvitrack")
+#: what sets the fuzz campaign's example budget (read by tests/test_fuzz_*.py at import)
+FUZZ_ENV = "CURVITRACK_FUZZ_EXAMPLES"
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption(
+        "--fuzz",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the longer fuzz search: N randomized examples per property test of "
+        "tests/test_fuzz_*.py (default: their fixed, derandomized budget)",
+    )
 
 
 def in_ci() -> bool:
@@ -58,6 +76,12 @@ def realdata_files(subfolder: str, pattern: str) -> list[Path]:
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    examples = config.getoption("--fuzz")
+    if examples is not None:
+        if examples < 1:
+            raise pytest.UsageError(f"--fuzz must be >= 1, got {examples}")
+        os.environ[FUZZ_ENV] = str(examples)  # before the fuzz modules are imported
+        settings.load_profile("curvitrack-fuzz")
     config.addinivalue_line(
         "markers",
         "realdata(subfolder, pattern): parametrize the argument real_file over the real-data "

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from curvitrack.configbase import load_config
@@ -213,3 +213,44 @@ toml_text = st.lists(
 def test_toml_config_reader(content, model):
     config = read_bytes_with(lambda path: load_config(model, path), content, ".toml")
     assert config is None or isinstance(config, model)
+
+
+#: a deck pose message's values: finite, or what a broken detector publishes.
+pose_values = st.one_of(
+    st.floats(-1e3, 1e3, allow_nan=False), st.sampled_from([math.nan, math.inf, -math.inf])
+)
+
+
+@fuzz
+@given(
+    st.sampled_from([".bag", ".mcap"]),
+    st.lists(  # (stamp step [s], x, y, z, heading): zero and negative steps repeat / go back
+        st.tuples(
+            st.sampled_from([0.0, -0.05, 0.033, 1.0]),
+            *[pose_values] * 3,
+            st.one_of(st.floats(-10.0, 10.0), st.just(math.nan)),  # NaN: a NaN quaternion
+        ),
+        max_size=8,
+    ),
+    st.one_of(st.just(1.0), st.floats(0.0, 1.0)),  # where the file is cut (1: whole)
+    st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(0, 255)), max_size=3),  # bytes set
+)
+def test_bag_reader(suffix, poses, keep, flips):
+    from curvitrack.io.bags import BagWriter, read_bag_poses
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / f"run{suffix}"
+        t = 5.0
+        with BagWriter(path) as writer:
+            for step, *pose in poses:
+                t = max(0.0, t + step)
+                writer.pose("/deck_pose", t, pose)
+        content = bytearray(path.read_bytes())
+        for where, value in flips:
+            content[min(int(where * len(content)), len(content) - 1)] = value
+        path.write_bytes(bytes(content[: max(1, int(keep * len(content)))]))
+        log = read_bytes_with(lambda p: read_bag_poses(p, "/deck_pose"), path.read_bytes(), suffix)
+    event("poses read" if log is not None else "InputError")
+    if log is not None:
+        assert len(log) > 0
+        check_pose_log(log)
