@@ -1,5 +1,5 @@
 """The study engine (Dask) and store (SQLite): same results for any worker count, resume,
-refusal of a changed configuration, a killed client, a hand-started cluster."""
+refusal of a changed configuration, a killed client or worker, a hand-started cluster."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +72,24 @@ def test_results_are_the_same_in_process_and_on_two_workers(tmp_path):
         assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
         rows = db.execute("SELECT key, seed, method, outcome FROM attempts ORDER BY key")
         assert [r[1] for r in rows] == list(range(8))
+
+
+def dies_once(marker: str, scale: float, seed: int) -> np.ndarray:
+    """Attempt 3 kills its worker process (SIGKILL) the first time it runs."""
+    if seed == 3 and not os.path.exists(marker):
+        Path(marker).write_text("killed")
+        os.kill(os.getpid(), signal.SIGKILL)
+    return draw(scale, seed)
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGKILL")
+def test_a_worker_killed_mid_attempt_is_replaced_and_its_attempt_rerun(tmp_path):
+    marker = str(tmp_path / "killed")
+    work = [replace(a, function=dies_once, args=(marker, 1.0, *a.args)) for a in attempts()]
+    with Engine(2) as engine, open_store(tmp_path / "store", {"a": 1}) as store:
+        results = engine.run(work, store, describe, progress=False, shared=None)
+    assert Path(marker).read_text() == "killed"  # a worker did die in attempt 3
+    assert [r.tobytes() for r in results] == [draw(1.0, seed).tobytes() for seed in range(8)]
 
 
 def test_a_rerun_skips_stored_attempts_and_failed_ones_are_retried(tmp_path):
