@@ -21,6 +21,7 @@ from curvitrack.ros.convert import OdometryState, deck_measurement, fill_odometr
 from curvitrack.ros.node import LAUNCH_FOLDER as LAUNCH
 from curvitrack.ros.node import autopilot_config
 from curvitrack.ros.recording import Tick, record_chase
+from curvitrack.ros.tick_slots import TickSlots
 
 T0_NS = 10_000_000_000  # the replay's clock starts at 10 s (0 is "no clock" to ROS)
 RATE = 20.0  # the chase's control rate
@@ -63,62 +64,118 @@ class Replay:
     gap: tuple[float, float] | None = None  # marker poses stamped in [a, b) s are withheld
     garbage_at: tuple[int, ...] = ()  # a NaN pose and a pose in frame "map" at these ticks
     odom_until: int | None = None  # no odometry after this tick
+    #: False: a recorded tick's messages arrive on the previous tick's clock (the fixed grid's
+    #: ticks); True: each marker pose at its recorded arrival (the clock is set there), the
+    #: odometry at its tick's time, so that the node ticks at a pose's arrival
+    arrivals: bool = False
+    tick_on_pose: bool = True
+
+
+class ReferenceReplay:
+    """The test's side of a replay: drives the node's clock and inputs, and mirrors them into the
+    offline Autopilot with the node's tick rule (:class:`TickSlots`, the same code)."""
+
+    def __init__(self, ros, client: NodeClient, tick_on_pose: bool) -> None:
+        self.rospy, self.client = ros.rospy, client
+        self.reference = Autopilot(autopilot_config("", ""))
+        self.slots = TickSlots(PERIOD_NS, tick_on_pose)
+        self.odometry = OdometryState()
+        self.clock_ns, self.sent, self.on_arrival = 0, 0, 0
+        self.state, self.odom_arrival_ns = None, None
+        self.pending: list[PoseMeasurement] = []
+        #: (tick time [ns], the node's command, the reference's command or None: zero velocity)
+        self.results: list = []
+
+    def set_clock(self, ns: int) -> None:
+        self.client.set_clock(ns)
+        self.clock_ns = ns
+        if not self.slots.started:
+            self.slots.start(ns)
+        if self.slots.due(ns, bool(self.pending)):
+            self._tick()
+
+    def _tick(self) -> None:
+        ns = self.clock_ns
+        self.slots.ticked(ns)
+        got = self.client.command_at(ns)
+        fresh = self.odom_arrival_ns is not None and ns - self.odom_arrival_ns <= 200_000_000
+        expected = None  # more than the node's odometry timeout: zero velocity, poses kept
+        if fresh:
+            expected = self.reference.tick(ns / 1e9, self.state, self.pending)
+            self.pending = []
+        self.results.append((ns, got, expected))
+
+    def _delivered(self) -> None:
+        self.client.wait_for(
+            lambda stats, n=self.sent: (
+                sum(stats["received"].values()) + sum(stats["dropped"].values()) == n
+            ),
+            f"{self.sent} messages",
+        )
+
+    def odom(self, tick: Tick, stamp_ns: int) -> None:
+        msg = _odom_msg(self.rospy, tick, stamp_ns)
+        self.client.odom.publish(msg)
+        self.sent += 1
+        self._delivered()
+        self.state, self.odom_arrival_ns = self.odometry.update(msg), self.clock_ns
+
+    def pose(self, m: PoseMeasurement) -> None:
+        """A marker pose: the first of its period ticks the node in the pose's callback."""
+        msg = _pose_msg(self.rospy, m)
+        self.client.deck.publish(msg)
+        self.sent += 1
+        self._delivered()
+        self.pending.append(deck_measurement(msg, self.clock_ns / 1e9))
+        if self.slots.due(self.clock_ns, True):
+            self.on_arrival += 1
+            self._tick()
+
+    def garbage(self, msgs) -> None:
+        for msg in msgs:  # dropped and counted by the node: no tick
+            self.client.deck.publish(msg)
+            self.sent += 1
+        self._delivered()
+
+    def call(self, service: str) -> None:
+        self.client.call(service)
+        getattr(self.reference, "request_landing" if service == "land" else "abort")()
 
 
 def replay(ros, ticks: list[Tick], plan: Replay, name: str):
-    """Replay ``ticks`` into a fresh node; return (node commands, reference commands, stats,
-    modes)."""
+    """Replay ``ticks`` into a fresh node; return (ticks from T0 on as (time [ns], node command,
+    reference command), stats, modes, ticks at a pose's arrival)."""
     rospy = ros.rospy
-    process = ros.autopilot(name, rate=RATE, chase_config="''")
+    params = {"rate": RATE, "chase_config": "''", "tick_on_pose": plan.tick_on_pose}
+    process = ros.autopilot(name, **params)
     try:
         client = NodeClient(ros, name)
-        reference = Autopilot(autopilot_config("", ""))
-        odometry = OdometryState()
-        clock_ns = T0_NS - PERIOD_NS
-        client.set_clock(clock_ns)
-        sent, odom_arrival_ns, state = 0, None, None
-        results = []
+        run = ReferenceReplay(ros, client, plan.tick_on_pose)
+        run.set_clock(T0_NS - PERIOD_NS)
         for k, tick in enumerate(ticks):
             tick_ns = T0_NS + k * PERIOD_NS
-            batch = []
+            if k == plan.land_at:
+                run.call("land")
+            if k == plan.abort_at:
+                run.call("abort")
+            if not plan.arrivals and (plan.odom_until is None or k <= plan.odom_until):
+                run.odom(tick, tick_ns)
             for m in tick.poses:
-                if plan.gap and plan.gap[0] <= m.t < plan.gap[1]:
-                    continue
-                msg = _pose_msg(rospy, m)
-                client.deck.publish(msg)
-                batch.append(deck_measurement(msg, clock_ns / 1e9))
+                arrival_ns = min(max(T0_NS + round(m.t_received * 1e9), run.clock_ns), tick_ns)
+                if plan.arrivals and arrival_ns > run.clock_ns:
+                    run.set_clock(arrival_ns)
+                if not (plan.gap and plan.gap[0] <= m.t < plan.gap[1]):
+                    run.pose(m)
             if k in plan.garbage_at:
                 nan = PoseMeasurement(tick.t, math.nan, 0.0, 0.0, 0.0)
-                client.deck.publish(_pose_msg(rospy, nan))
-                client.deck.publish(_pose_msg(rospy, tick.poses[0] if tick.poses else nan, "map"))
-                sent += 2
-            if plan.odom_until is None or k <= plan.odom_until:
-                msg = _odom_msg(rospy, tick, tick_ns)
-                client.odom.publish(msg)
-                state, odom_arrival_ns = odometry.update(msg), clock_ns
-                sent += 1
-            sent += len(batch)
-            client.wait_for(
-                lambda stats, n=sent: (
-                    sum(stats["received"].values()) + sum(stats["dropped"].values()) == n
-                ),
-                f"tick {k}'s messages",
-            )
-            if k == plan.land_at:
-                client.call("land")
-                reference.request_landing()
-            if k == plan.abort_at:
-                client.call("abort")
-                reference.abort()
-            client.set_clock(tick_ns)
-            clock_ns = tick_ns
-            got = client.command_at(tick_ns)
-            fresh = tick_ns - odom_arrival_ns <= 200_000_000  # the node's odometry timeout
-            expected = reference.tick(tick_ns / 1e9, state, batch) if fresh else None
-            results.append((tick_ns, got, expected))
+                wrong_frame = _pose_msg(rospy, tick.poses[0] if tick.poses else nan, "map")
+                run.garbage([_pose_msg(rospy, nan), wrong_frame])
+            run.set_clock(tick_ns)
+            if plan.arrivals and (plan.odom_until is None or k <= plan.odom_until):
+                run.odom(tick, tick_ns)
         stats, modes = client.stats(), list(client.modes)
         client.close()
-        return results, stats, modes
+        return [r for r in run.results if r[0] >= T0_NS], stats, modes, run.on_arrival
     finally:
         stop(process)
         print(ros.log(name)[-2000:])
@@ -133,7 +190,7 @@ def test_replay_equals_the_offline_autopilot_and_safety_rules(ros, recorded_chas
     """Landing at tick 50 (2.5 s), the marker withheld over [4.0, 4.8) s, garbage at three
     ticks, odometry lost after tick 105 (5.25 s)."""
     plan = Replay(gap=(4.0, 4.8), garbage_at=(10, 60, 90), odom_until=105)
-    results, stats, modes = replay(ros, recorded_chase, plan, "ap_replay")
+    results, stats, modes, _ = replay(ros, recorded_chase, plan, "ap_replay")
     compared = 0
     for tick_ns, got, expected in results:
         assert got.header.stamp.to_nsec() == tick_ns and got.header.frame_id == "world"
@@ -159,8 +216,8 @@ def test_replay_equals_the_offline_autopilot_and_safety_rules(ros, recorded_chas
 
 
 def test_land_and_abort_services(ros, recorded_chase):
-    plan = Replay(land_at=20, abort_at=60)
-    results, stats, modes = replay(ros, recorded_chase[:70], plan, "ap_services")
+    plan = Replay(land_at=20, abort_at=60, tick_on_pose=False)  # the fixed grid
+    results, stats, modes, _ = replay(ros, recorded_chase[:70], plan, "ap_services")
     for _, got, expected in results:
         vector = np.array([*expected.velocity, 0.0, 0.0, expected.heading_rate])
         np.testing.assert_allclose(_vector(got), vector, rtol=0, atol=1e-9)
@@ -169,6 +226,25 @@ def test_land_and_abort_services(ros, recorded_chase):
     assert [e.detail for e in commands[60].events if e.kind == "abort"] == ["abort requested"]
     assert sum("abort: abort requested" in mode for mode in modes) == 1, modes[55:65]
     assert stats["dropped"] == {} and stats["ticks"] >= 70
+
+
+def test_ticks_at_pose_arrivals_equal_the_offline_autopilot(ros, recorded_chase):
+    """Each marker pose arrives at its recorded time: the node ticks at the first pose of a
+    period (in its callback), at a period's opening for a pose left waiting, else at the
+    period's end; the offline Autopilot on the same tick rule gives the same commands, one per
+    period."""
+    ticks = recorded_chase[:80]
+    plan = Replay(land_at=30, arrivals=True)
+    results, stats, modes, on_arrival = replay(ros, ticks, plan, "ap_on_pose")
+    for _, got, expected in results:
+        vector = np.array([*expected.velocity, 0.0, 0.0, expected.heading_rate])
+        np.testing.assert_allclose(_vector(got), vector, rtol=0, atol=1e-9)
+    stamps = np.array([ns for ns, _, _ in results])
+    assert np.all(np.diff(stamps) > 0) and np.all(np.diff(stamps) <= 2 * PERIOD_NS)
+    slots = -(-stamps // PERIOD_NS) - 1  # one command per period
+    assert len(set(slots)) == len(slots) and slots[-1] - slots[0] + 1 - len(slots) <= 1
+    assert on_arrival > 0.5 * len(results), (on_arrival, len(results))
+    assert stats["dropped"] == {} and any(m.startswith("landing") for m in modes)
 
 
 def test_closed_loop_over_ros_lands_in_calm_water_at_3_m_s(ros):

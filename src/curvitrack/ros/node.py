@@ -2,9 +2,10 @@
 (node name ``curvitrack``; docs/ros.md has the interface, the set-up and the launch files).
 
 A thin wrapper: the callbacks turn messages into the Autopilot's types and queue them in arrival
-order; a loop ticks the Autopilot at ``~rate`` on the ROS clock (``/clock`` with
-``use_sim_time``: ticks fall on the multiples of the period, whole nanoseconds, so a replay is
-deterministic) and publishes its command. Safety, in the node:
+order; the Autopilot ticks once per period of ``~rate`` on the ROS clock, at a marker pose's
+arrival (in its callback) or at the period's end (:mod:`curvitrack.ros.tick_slots`, the rule in
+whole nanoseconds: with ``/clock`` and ``use_sim_time`` a replay is deterministic) and the
+command is published. Safety, in the node:
 
 - no odometry for ``~odom_timeout`` (0.2 s): the command is zero velocity, ``~mode`` says why;
 - a non-finite message, or a marker pose not in ``~frame_id``, is dropped and counted
@@ -31,6 +32,7 @@ from curvitrack.control.autopilot_config import AutopilotConfig
 from curvitrack.errors import InputError
 from curvitrack.geometry import quaternion_from_euler_zyx
 from curvitrack.ros.convert import NSEC_PER_SEC, OdometryState, deck_measurement, stamp_seconds
+from curvitrack.ros.tick_slots import TickSlots
 
 NODE_NAME = "curvitrack"
 #: the launch files, a ROS package named curvitrack for roslaunch (docs/ros.md)
@@ -45,6 +47,8 @@ TIMING_SAMPLES = 100_000
 #: the forecast and the MPC's plan are published at this rate [Hz] (for rviz / Foxglove; at
 #: every tick they would cost the command's latency)
 DEFAULT_PATH_RATE_HZ = 10.0
+#: tick at a marker pose's arrival (one tick per period still); False: the fixed grid
+DEFAULT_TICK_ON_POSE = True
 
 
 def autopilot_config(config: str, chase_config: str | None) -> AutopilotConfig:
@@ -69,7 +73,8 @@ class AutopilotNode:
     Args:
         config: the Autopilot's config.
         rate: tick rate [Hz]; frame_id: the world frame of every input and output;
-        odom_timeout: [s]; path_rate: [Hz] of ``~predicted_path`` and ``~planned_path``.
+        odom_timeout: [s]; path_rate: [Hz] of ``~predicted_path`` and ``~planned_path``;
+        tick_on_pose: the tick rule (:class:`~curvitrack.ros.tick_slots.TickSlots`).
     """
 
     def __init__(
@@ -79,6 +84,7 @@ class AutopilotNode:
         frame_id: str = DEFAULT_FRAME,
         odom_timeout: float = DEFAULT_ODOM_TIMEOUT,
         path_rate: float = DEFAULT_PATH_RATE_HZ,
+        tick_on_pose: bool = DEFAULT_TICK_ON_POSE,
     ) -> None:
         import rospy
         from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -94,6 +100,7 @@ class AutopilotNode:
         self._msgs = {"twist": TwistStamped, "path": PathMsg, "pose": PoseStamped}
         self.autopilot = Autopilot(config)
         self.period_ns = round(NSEC_PER_SEC / rate)
+        self.slots = TickSlots(self.period_ns, tick_on_pose)
         self.frame_id, self.odom_timeout_ns = frame_id, round(odom_timeout * NSEC_PER_SEC)
         self.path_every = max(1, round(rate / path_rate)) if path_rate > 0 else 0
         self._lock = threading.Lock()
@@ -138,6 +145,9 @@ class AutopilotNode:
                 self.received["deck_pose"] += 1
                 self._pending.append(measurement)
                 self._pending_wall.append(wall)
+                now_ns = self.rospy.get_rostime().to_nsec()
+                if self.slots.due(now_ns, True):  # the first pose of its period: tick now
+                    self._tick(now_ns)
 
     def _on_odometry(self, msg: Any) -> None:
         arrival_ns = self.rospy.get_rostime().to_nsec()
@@ -185,62 +195,64 @@ class AutopilotNode:
 
     # ----------------------------------------------------------------- the loop
     def spin(self) -> None:
-        """Tick on the multiples of the period on the ROS clock until shutdown."""
+        """Tick until shutdown: at the periods' ends, or at their opening for a pose waiting
+        since the previous tick (a pose's arrival ticks in its callback)."""
         rospy = self.rospy
         condition = rospy.rostime.get_rostime_cond()
         while not rospy.is_shutdown() and rospy.get_rostime().is_zero():
             with condition:  # use_sim_time: wait for the first /clock
                 condition.wait(0.05)
-        now_ns = rospy.get_rostime().to_nsec()
-        next_ns = -(-now_ns // self.period_ns) * self.period_ns
         while not rospy.is_shutdown():
-            now_ns = rospy.get_rostime().to_nsec()
-            if now_ns < next_ns - self.period_ns:  # the clock jumped back (a looped bag)
-                self.restart()
-                next_ns = -(-now_ns // self.period_ns) * self.period_ns
-            if now_ns < next_ns:
+            with self._lock:
+                now_ns = rospy.get_rostime().to_nsec()
+                if not self.slots.started or self.slots.jumped_back(now_ns):
+                    if self.slots.started:  # the clock jumped back (a looped bag)
+                        self._restart()
+                    self.slots.start(now_ns)
+                if self.slots.due(now_ns, bool(self._pending)):
+                    self._tick(now_ns)
+                wake_ns = self.slots.wake_ns(bool(self._pending))
+            if now_ns < wake_ns:
                 with condition:  # notified on /clock; a timed wait on the wall clock
-                    condition.wait(min((next_ns - now_ns) / NSEC_PER_SEC, 0.01))
-                continue
-            self.tick(rospy.Time(nsecs=now_ns))
-            next_ns = (now_ns // self.period_ns + 1) * self.period_ns
+                    condition.wait(min((wake_ns - now_ns) / NSEC_PER_SEC, 0.01))
 
-    def restart(self) -> None:
-        """A new flight: the clock went back, so the Autopilot, its inputs and the odometry
-        start over (``Autopilot.reset``); counted in ``~stats`` as ``clock jumped back``."""
-        with self._lock:
-            self.autopilot.reset()
-            self._pending, self._pending_wall = [], []
-            self._odometry = OdometryState()
-            self._state, self._state_arrival_ns = None, None
-            self.dropped["clock jumped back"] += 1
+    def _restart(self) -> None:
+        """A new flight (the lock held): the clock went back, so the Autopilot, its inputs and
+        the odometry start over (``Autopilot.reset``); counted in ``~stats`` as ``clock jumped
+        back``."""
+        self.autopilot.reset()
+        self._pending, self._pending_wall = [], []
+        self._odometry = OdometryState()
+        self._state, self._state_arrival_ns = None, None
+        self.dropped["clock jumped back"] += 1
 
-    def tick(self, stamp: Any) -> Command | None:
-        """One tick at ROS time ``stamp``: the Autopilot's command, or zero velocity without
-        fresh odometry; published on ``~cmd_vel`` and ``~mode``."""
+    def _tick(self, now_ns: int) -> Command | None:
+        """One tick at ROS time ``now_ns`` (the lock held; :meth:`TickSlots.due` said so): the
+        Autopilot's command, or zero velocity without fresh odometry; published on ``~cmd_vel``
+        and ``~mode``."""
+        stamp = self.rospy.Time(nsecs=now_ns)
         t, start, arrivals = stamp_seconds(stamp), time.perf_counter(), []
-        with self._lock:
-            self.ticks += 1
-            arrival_ns = self._state_arrival_ns
-            age_ns = math.inf if arrival_ns is None else stamp.to_nsec() - arrival_ns
-            command, reason = None, None
-            if age_ns > self.odom_timeout_ns:  # whole nanoseconds: a replay decides alike
-                reason = f"no odometry for {age_ns / NSEC_PER_SEC:.2f} s: zero velocity"
-            else:
-                batch, self._pending = self._pending, []
-                arrivals, self._pending_wall = self._pending_wall, []
-                try:
-                    command = self.autopilot.tick(t, self._state, batch)
-                except InputError as error:  # nothing applied; said on ~mode
-                    self.dropped["tick refused"] += 1
-                    reason = f"input refused ({error}): zero velocity"
-            self.last_command = command
+        self.slots.ticked(now_ns)
+        self.ticks += 1
+        arrival_ns = self._state_arrival_ns
+        age_ns = math.inf if arrival_ns is None else now_ns - arrival_ns
+        command, reason = None, None
+        if age_ns > self.odom_timeout_ns:  # whole nanoseconds: a replay decides alike
+            reason = f"no odometry for {age_ns / NSEC_PER_SEC:.2f} s: zero velocity"
+        else:
+            batch, self._pending = self._pending, []
+            arrivals, self._pending_wall = self._pending_wall, []
+            try:
+                command = self.autopilot.tick(t, self._state, batch)
+            except InputError as error:  # nothing applied; said on ~mode
+                self.dropped["tick refused"] += 1
+                reason = f"input refused ({error}): zero velocity"
+        self.last_command = command
         velocity, rate = (np.zeros(3), 0.0) if command is None else self._finite(command)
         self._publish_command(stamp, velocity, rate)
         done = time.perf_counter()
-        with self._lock:
-            self.tick_times.append(done - start)
-            self.latencies.extend(done - arrival for arrival in arrivals)
+        self.tick_times.append(done - start)
+        self.latencies.extend(done - arrival for arrival in arrivals)
         mode = reason if command is None else command.mode.value
         if command is not None and command.phase is not None:
             mode = f"{mode}:{command.phase.value}"
@@ -290,6 +302,15 @@ class AutopilotNode:
             self.planned_pub.publish(self._path(stamp, times, *columns))
 
 
+def _flag(name: str, value: Any) -> bool:
+    """A boolean parameter: a ROS bool, or the words true / false (any case)."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.strip().lower() in ("true", "false"):
+        return value.strip().lower() == "true"
+    raise InputError(f"parameter {name} must be true or false, got {value!r}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console script ``curvitrack-ros``: init the node, read its parameters, spin."""
     import sys
@@ -319,11 +340,15 @@ def main(argv: list[str] | None = None) -> int:
             frame_id=str(rospy.get_param("~frame_id", DEFAULT_FRAME)),
             odom_timeout=float(rospy.get_param("~odom_timeout", DEFAULT_ODOM_TIMEOUT)),
             path_rate=float(rospy.get_param("~path_rate", DEFAULT_PATH_RATE_HZ)),
+            tick_on_pose=_flag("~tick_on_pose", rospy.get_param("~tick_on_pose", True)),
         )
     except (InputError, ValueError, TypeError) as error:
         rospy.logfatal(f"curvitrack-ros: {error}")
         print(f"error: {error}", file=sys.stderr)
         return 2
-    rospy.loginfo(f"curvitrack-ros: ticking at {1e9 / node.period_ns:g} Hz in {node.frame_id}")
+    rule = "at a pose's arrival or the period's end" if node.slots.tick_on_pose else "on the grid"
+    rospy.loginfo(
+        f"curvitrack-ros: ticking at {1e9 / node.period_ns:g} Hz ({rule}) in {node.frame_id}"
+    )
     node.spin()
     return 0

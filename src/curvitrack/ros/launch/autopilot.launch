@@ -6,6 +6,7 @@
   <arg name="config" doc="TOML file of AutopilotConfig"/>
   <arg name="rate" default="50"/>
   <arg name="frame_id" default="world"/>
+  <arg name="tick_on_pose" default="true" doc="tick at a pose's arrival; false: the fixed grid"/>
   <arg name="deck_pose" default="~deck_pose"/>
   <arg name="uav_odom" default="~uav_odom"/>
   <arg name="cmd_vel" default="~cmd_vel"/>
@@ -13,6 +14,7 @@
     <param name="config" value="$(arg config)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="frame_id" value="$(arg frame_id)"/>
+    <param name="tick_on_pose" value="$(arg tick_on_pose)"/>
     <remap from="~deck_pose" to="$(arg deck_pose)"/>
     <remap from="~uav_odom" to="$(arg uav_odom)"/>
     <remap from="~cmd_vel" to="$(arg cmd_vel)"/>

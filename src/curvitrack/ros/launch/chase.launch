@@ -13,6 +13,8 @@
   <node name="curvitrack" pkg="curvitrack" type="autopilot" output="screen">
     <param name="chase_config" value="$(arg study_config)"/>
     <param name="rate" value="$(arg rate)"/>
+    <!-- lock-step waits for the ticks of the fixed grid: tick on pose only when paced -->
+    <param name="tick_on_pose" value="$(eval arg('real_time_factor') != 0)"/>
   </node>
   <node name="curvitrack_sim" pkg="curvitrack" type="sim" output="screen" required="true"
         args="--config '$(arg study_config)' --attempt $(arg attempt) --speed $(arg speed) --sea-state $(arg sea_state)
