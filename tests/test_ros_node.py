@@ -69,16 +69,17 @@ class Replay:
     #: odometry at its tick's time, so that the node ticks at a pose's arrival
     arrivals: bool = False
     tick_on_pose: bool = True
+    rate: float = RATE  # the node's ~rate [Hz]
 
 
 class ReferenceReplay:
     """The test's side of a replay: drives the node's clock and inputs, and mirrors them into the
     offline Autopilot with the node's tick rule (:class:`TickSlots`, the same code)."""
 
-    def __init__(self, ros, client: NodeClient, tick_on_pose: bool) -> None:
+    def __init__(self, ros, client: NodeClient, plan: Replay) -> None:
         self.rospy, self.client = ros.rospy, client
         self.reference = Autopilot(autopilot_config("", ""))
-        self.slots = TickSlots(PERIOD_NS, tick_on_pose)
+        self.slots = TickSlots(round(1e9 / plan.rate), plan.tick_on_pose)
         self.odometry = OdometryState()
         self.clock_ns, self.sent, self.on_arrival = 0, 0, 0
         self.state, self.odom_arrival_ns = None, None
@@ -93,6 +94,14 @@ class ReferenceReplay:
             self.slots.start(ns)
         if self.slots.due(ns, bool(self.pending)):
             self._tick()
+
+    def advance_to(self, ns: int) -> None:
+        """Set the clock to every end of a period before ``ns``, then to ``ns``."""
+        period = self.slots.period_ns
+        for grid in range((self.clock_ns // period + 1) * period, ns, period):
+            self.set_clock(grid)
+        if ns > self.clock_ns:
+            self.set_clock(ns)
 
     def _tick(self) -> None:
         ns = self.clock_ns
@@ -146,11 +155,11 @@ def replay(ros, ticks: list[Tick], plan: Replay, name: str):
     """Replay ``ticks`` into a fresh node; return (ticks from T0 on as (time [ns], node command,
     reference command), stats, modes, ticks at a pose's arrival)."""
     rospy = ros.rospy
-    params = {"rate": RATE, "chase_config": "''", "tick_on_pose": plan.tick_on_pose}
+    params = {"rate": plan.rate, "chase_config": "''", "tick_on_pose": plan.tick_on_pose}
     process = ros.autopilot(name, **params)
     try:
         client = NodeClient(ros, name)
-        run = ReferenceReplay(ros, client, plan.tick_on_pose)
+        run = ReferenceReplay(ros, client, plan)
         run.set_clock(T0_NS - PERIOD_NS)
         for k, tick in enumerate(ticks):
             tick_ns = T0_NS + k * PERIOD_NS
@@ -161,16 +170,15 @@ def replay(ros, ticks: list[Tick], plan: Replay, name: str):
             if not plan.arrivals and (plan.odom_until is None or k <= plan.odom_until):
                 run.odom(tick, tick_ns)
             for m in tick.poses:
-                arrival_ns = min(max(T0_NS + round(m.t_received * 1e9), run.clock_ns), tick_ns)
-                if plan.arrivals and arrival_ns > run.clock_ns:
-                    run.set_clock(arrival_ns)
+                if plan.arrivals:
+                    run.advance_to(min(T0_NS + round(m.t_received * 1e9), tick_ns))
                 if not (plan.gap and plan.gap[0] <= m.t < plan.gap[1]):
                     run.pose(m)
             if k in plan.garbage_at:
                 nan = PoseMeasurement(tick.t, math.nan, 0.0, 0.0, 0.0)
                 wrong_frame = _pose_msg(rospy, tick.poses[0] if tick.poses else nan, "map")
                 run.garbage([_pose_msg(rospy, nan), wrong_frame])
-            run.set_clock(tick_ns)
+            run.advance_to(tick_ns)
             if plan.arrivals and (plan.odom_until is None or k <= plan.odom_until):
                 run.odom(tick, tick_ns)
         stats, modes = client.stats(), list(client.modes)
@@ -229,21 +237,28 @@ def test_land_and_abort_services(ros, recorded_chase):
 
 
 def test_ticks_at_pose_arrivals_equal_the_offline_autopilot(ros, recorded_chase):
-    """Each marker pose arrives at its recorded time: the node ticks at the first pose of a
-    period (in its callback), at a period's opening for a pose left waiting, else at the
-    period's end; the offline Autopilot on the same tick rule gives the same commands, one per
-    period."""
-    ticks = recorded_chase[:80]
-    plan = Replay(land_at=30, arrivals=True)
+    """At 50 Hz, each marker pose arriving at its recorded time and the clock visiting every
+    period's end: the node ticks at the first pose of a period (in its callback), else at the
+    period's end (or its opening for a pose left waiting); the offline Autopilot on the same
+    tick rule gives the same commands, exactly one per period."""
+    ticks = recorded_chase[:60]
+    plan = Replay(land_at=30, arrivals=True, rate=50.0)
     results, stats, modes, on_arrival = replay(ros, ticks, plan, "ap_on_pose")
     for _, got, expected in results:
+        if expected is None:  # a pose before the first odometry: zero velocity
+            assert np.all(_vector(got) == 0.0)
+            continue
         vector = np.array([*expected.velocity, 0.0, 0.0, expected.heading_rate])
         np.testing.assert_allclose(_vector(got), vector, rtol=0, atol=1e-9)
+    assert sum(expected is None for _, _, expected in results) <= 2
     stamps = np.array([ns for ns, _, _ in results])
-    assert np.all(np.diff(stamps) > 0) and np.all(np.diff(stamps) <= 2 * PERIOD_NS)
-    slots = -(-stamps // PERIOD_NS) - 1  # one command per period
-    assert len(set(slots)) == len(slots) and slots[-1] - slots[0] + 1 - len(slots) <= 1
-    assert on_arrival > 0.5 * len(results), (on_arrival, len(results))
+    period = 20_000_000
+    slots = -(-stamps // period) - 1
+    assert np.array_equal(slots, np.arange(slots[0], slots[0] + len(slots)))  # one per period
+    arrivals = [T0_NS + round(m.t_received * 1e9) for t in ticks for m in t.poses]
+    # a pose at a period's end arrives after that end's tick: it waits for the next period
+    eligible = {-(-a // period) - 1 for a in arrivals if a % period and a > T0_NS}
+    assert on_arrival >= 0.9 * len(eligible) > 0, (on_arrival, len(eligible), len(arrivals))
     assert stats["dropped"] == {} and any(m.startswith("landing") for m in modes)
 
 

@@ -2,15 +2,17 @@
 its own (docs/ros.md).
 
 The study's chase (recorded offline: :func:`~curvitrack.ros.recording.record_chase`, the UAV
-following) is replayed in real time into the node: the marker poses as the camera delivered
-them (30 Hz, stamped with their exposure time) and the UAV's odometry at the control ticks
-(20 Hz). The node ticks at ``--rate`` and its full Autopilot runs (USV and heave predictors,
-mission, MPC). Measured after ``--warmup``:
+following) is replayed in real time into the node: each marker pose at its recorded arrival
+(30 Hz, after the camera's latency; stamped with its exposure time) and the UAV's odometry at the
+control ticks (20 Hz). The node ticks at ``--rate`` (one tick per period: at the first pose of
+the period, or with ``--grid`` on the multiples of the period) and its full Autopilot runs (USV
+and heave predictors, mission, MPC). Measured after ``--warmup``:
 
 - ``cmd_rate_hz``: commands received per second of their stamps (goal: the rate +-5 %);
 - ``latency_median_ms`` / ``latency_p99_ms``: wall time in the node from a pose message's arrival
   (its callback) to the publication of the command whose tick used it (goal: <= 5 / 20 ms); it
-  includes the wait for the next tick (up to one period, 20 ms at 50 Hz);
+  includes the wait for the tick (none for the first pose of a period; with ``--grid`` up to one
+  period, 20 ms at 50 Hz);
 - ``tick_median_ms`` / ``tick_p99_ms``: wall time of one tick (Autopilot and publication).
 """
 
@@ -27,7 +29,7 @@ import click
 import numpy as np
 
 
-def run(rate: float, duration: float, warmup: float) -> dict[str, float]:
+def run(rate: float, duration: float, warmup: float, grid: bool = False) -> dict[str, float]:
     """Start roscore and the node, replay ``warmup + duration`` seconds, measure (docstring)."""
     from curvitrack.ros.master import RosCore, require_master, stop_process
     from curvitrack.ros.recording import record_chase
@@ -37,9 +39,10 @@ def run(rate: float, duration: float, warmup: float) -> dict[str, float]:
         require_master()
         script = Path(sys.executable).parent / "curvitrack-ros"
         argv = [str(script), "_chase_config:=''", f"_rate:={rate}", "_path_rate:=10"]
+        argv.append(f"_tick_on_pose:={'false' if grid else 'true'}")
         node = core.start(argv, "curvitrack")
         try:
-            return _measure(ticks, warmup, duration, core, node)
+            return _measure(ticks, warmup, duration, core, node) | {"tick_on_pose": not grid}
         finally:
             stop_process(node)
 
@@ -74,18 +77,22 @@ def _measure(ticks, warmup: float, duration: float, core, node) -> dict[str, flo
         if time.monotonic() > deadline or node.poll() is not None:
             raise InputError(f"the node did not subscribe: {core.log('curvitrack')}")
         time.sleep(0.05)
+    events = [(tick.t, 1, tick) for tick in ticks]  # odometry at the tick, after its poses
+    events += [(pose.t_received, 0, pose) for tick in ticks for pose in tick.poses]
+    events.sort(key=lambda event: event[:2])
     start = rospy.Time.now().to_sec()
     measured_from = None
-    for tick in ticks:
-        wait = start + tick.t - rospy.Time.now().to_sec()
+    for t, kind, item in events:
+        wait = start + t - rospy.Time.now().to_sec()
         if wait > 0:
             time.sleep(wait)
-        for pose in tick.poses:
+        if kind == 0:
             deck.publish(
-                fill_pose(PoseStamped(), rospy.Time.from_sec(start + pose.t), "world", pose)
+                fill_pose(PoseStamped(), rospy.Time.from_sec(start + item.t), "world", item)
             )
-        odom.publish(fill_odometry(Odometry(), rospy.Time.from_sec(start + tick.t), "world", tick))
-        if measured_from is None and tick.t >= warmup:
+            continue
+        odom.publish(fill_odometry(Odometry(), rospy.Time.from_sec(start + t), "world", item))
+        if measured_from is None and t >= warmup:
             measured_from = json.loads(timing().message)
             with lock:
                 first_cmd = len(stamps)
@@ -112,8 +119,9 @@ def _measure(ticks, warmup: float, duration: float, core, node) -> dict[str, flo
 @click.option("--rate", type=float, default=50.0, show_default=True, help="Node ~rate [Hz].")
 @click.option("--duration", type=float, default=20.0, show_default=True, help="Measured [s].")
 @click.option("--warmup", type=float, default=5.0, show_default=True, help="Unmeasured [s].")
+@click.option("--grid", is_flag=True, help="Tick on the fixed grid (~tick_on_pose false).")
 @click.option("--json", "as_json", is_flag=True, help="Print the numbers as JSON.")
-def ros(rate: float, duration: float, warmup: float, as_json: bool) -> None:
+def ros(rate: float, duration: float, warmup: float, grid: bool, as_json: bool) -> None:
     """The curvitrack-ros node on the wall clock: command rate and pose-to-command latency
     (needs ROS 1: docs/ros.md). A benchmark, not a test: quote the load beside it."""
     from curvitrack.configbase import require_finite
@@ -121,7 +129,7 @@ def ros(rate: float, duration: float, warmup: float, as_json: bool) -> None:
     require_finite("--rate", rate, positive=True)
     require_finite("--duration", duration, positive=True)
     require_finite("--warmup", warmup, non_negative=True)
-    result = run(rate, duration, warmup)
+    result = run(rate, duration, warmup, grid)
     if as_json:
         click.echo(json.dumps(result))
         return

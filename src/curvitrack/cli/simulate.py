@@ -1,4 +1,5 @@
-"""``curvitrack simulate``: one vessel run with waves and sensors, written as CSV logs."""
+"""``curvitrack simulate``: one vessel run with waves and sensors, written as CSV logs; with
+``--uav`` the Autopilot's chase flown over it (the closed loop of ``study chase``)."""
 
 from __future__ import annotations
 
@@ -64,7 +65,28 @@ def _names(text: str) -> list[str]:
     type=click.Path(dir_okay=False, path_type=Path),
     default=None,
     help="Also write the run as a ROS 1 bag (NAME.bag) or a ROS 2 MCAP file (NAME.mcap): "
-    "/truth, /apriltag/deck_pose, /uvdar/deck_pose, /gnss/position (docs/ros.md).",
+    "/truth, /apriltag/deck_pose, /uvdar/deck_pose, /gnss/position; with --uav /truth and the "
+    "curvitrack-ros node's topics (docs/ros.md).",
+)
+@click.option(
+    "--uav",
+    is_flag=True,
+    help="Also fly the Autopilot's chase over the vessel (the closed loop of `study chase`: the "
+    "UAV starts following, its camera's AprilTag poses feed the Autopilot); writes uav.csv and "
+    "commands.csv, apriltag.csv holds the poses the Autopilot took; a touchdown or crash ends "
+    "the run.",
+)
+@click.option(
+    "--landing-time",
+    type=float,
+    default=None,
+    help="With --uav: request the landing at this time [s] (default: follow only).",
+)
+@click.option(
+    "--predictor",
+    default="curvitrack",
+    show_default=True,
+    help="With --uav: the Autopilot's USV predictor.",
 )
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def simulate(
@@ -79,6 +101,9 @@ def simulate(
     out: Path,
     force: bool,
     bag: Path | None,
+    uav: bool,
+    landing_time: float | None,
+    predictor: str,
     quiet: bool,
 ) -> None:
     """Simulate a vessel following a path in waves, with the deck sensors.
@@ -91,13 +116,15 @@ def simulate(
     on a UAV following the deck; gnss.csv, imu.csv: communicated vessel data) and run.json with
     the settings. Same seed, same files. OUT must be empty or new (or give --force), so that
     no sensor log of an earlier run is left beside the new truth.
+
+    --uav flies the Autopilot over the vessel instead (docs/ros.md): truth.csv at its control
+    ticks, apriltag.csv the marker poses it took, uav.csv the UAV's pose, commands.csv its
+    velocity commands, run.json the settings and the outcome.
     """
     from curvitrack.io.files import check_output_folder, write_text
-    from curvitrack.io.poselog import write_pose_log
-    from curvitrack.io.sensor_logs import sensor_file_name, write_sensor_folder
-    from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS, RealWorldConfig, simulate_real_world
-    from curvitrack.sim.sensors import SENSOR_NAMES, simulate_sensors
-    from curvitrack.sim.world import VesselSimConfig, simulate_vessel
+    from curvitrack.io.sensor_logs import sensor_file_name
+    from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS
+    from curvitrack.sim.sensors import SENSOR_NAMES
 
     rung = resolve_conditions(conditions_name, sea_state)
     require_finite("--speed", speed, positive=True)
@@ -105,6 +132,14 @@ def simulate(
     if seed < 0:
         raise InputError(f"--seed must be >= 0, got {seed}")
     names = _names(sensor_names)
+    context = click.get_current_context()
+    if not uav:
+        for name in ("landing_time", "predictor"):
+            if context.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT:
+                raise InputError(f"--{name.replace('_', '-')} needs --uav")
+    elif context.get_parameter_source("sensor_names") is not click.core.ParameterSource.DEFAULT:
+        raise InputError("--sensors: with --uav the sensors are the Autopilot's (its camera's "
+                         "AprilTag poses); leave --sensors out")  # fmt: skip
     unknown = [name for name in names if name not in SENSOR_NAMES]
     if unknown:
         raise InputError(
@@ -125,37 +160,19 @@ def simulate(
             f"--out {out}: folder is not empty ({', '.join(held[:5])}"
             f"{', ...' if len(held) > 5 else ''}); choose a new folder or give --force"
         )
-    sim_config = VesselSimConfig(disturbances=rung.disturbances)
-    if scenario in REAL_WORLD_SCENARIOS:
-        truth = simulate_real_world(
-            scenario,
-            speed,
-            duration,
-            seed,
-            rung.sea_state,
-            RealWorldConfig(vessel_sim=sim_config),
-        )
-        vessel = REAL_WORLD_SCENARIOS[scenario][1]
+    if uav:
+        written, outcome = _fly(
+            scenario, vessel, speed, duration, seed, rung, landing_time, predictor, out, bag,
+            quiet,
+        )  # fmt: skip
+        names = ["apriltag"] if "apriltag" in written else []
     else:
-        truth = simulate_vessel(
-            scenario,
-            vessel,
-            speed,
-            duration,
-            seed,
-            rung.sea_state,
-            config=sim_config,
-            progress=not quiet,
+        written, outcome = (
+            _vessel_run(scenario, vessel, speed, duration, seed, rung, names, out, bag, quiet),
+            None,
         )
-    written = {"truth": write_pose_log(out / "truth.csv", truth.to_pose_log())}
-    logs = {}
-    if names:
-        logs = simulate_sensors(truth, names=names, seed=seed, localisation=rung.localisation)
-        written.update(write_sensor_folder(out, logs))
-    if bag is not None:
-        from curvitrack.io.bags import write_simulation_bag
-
-        written["bag"] = write_simulation_bag(bag, truth.to_pose_log(), logs)
+    if scenario in REAL_WORLD_SCENARIOS:
+        vessel = REAL_WORLD_SCENARIOS[scenario][1]
     settings = {
         "scenario": scenario,
         "vessel": vessel,
@@ -166,9 +183,110 @@ def simulate(
         "sea_state": rung.sea_state,
         "sensors": names,
     }
+    if outcome is not None:
+        settings |= {"uav": True, "landing_time": landing_time, "predictor": predictor}
+        settings["outcome"] = outcome
     written["settings"] = write_text(out / "run.json", json.dumps(settings, indent=2) + "\n")
     stale = [out / sensor_file_name(name) for name in SENSOR_NAMES if name not in names]
+    if not uav:
+        stale += [out / name for name in FLIGHT_FILES]
     for path in stale:
         path.unlink(missing_ok=True)
     for name, path in written.items():
         click.echo(f"{name:>9}: {path}")
+
+
+#: the files only ``--uav`` writes (removed from OUT by a vessel-only run)
+FLIGHT_FILES = ("uav.csv", "commands.csv")
+
+
+def _vessel_run(scenario, vessel, speed, duration, seed, rung, names, out, bag, quiet) -> dict:
+    """The vessel and its sensors (no UAV): truth.csv, one CSV per sensor, the bag."""
+    from curvitrack.io.poselog import write_pose_log
+    from curvitrack.io.sensor_logs import write_sensor_folder
+    from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS, RealWorldConfig, simulate_real_world
+    from curvitrack.sim.sensors import simulate_sensors
+    from curvitrack.sim.world import VesselSimConfig, simulate_vessel
+
+    sim_config = VesselSimConfig(disturbances=rung.disturbances)
+    if scenario in REAL_WORLD_SCENARIOS:
+        truth = simulate_real_world(
+            scenario, speed, duration, seed, rung.sea_state, RealWorldConfig(vessel_sim=sim_config)
+        )
+    else:
+        truth = simulate_vessel(
+            scenario, vessel, speed, duration, seed, rung.sea_state, config=sim_config,
+            progress=not quiet,
+        )  # fmt: skip
+    written = {"truth": write_pose_log(out / "truth.csv", truth.to_pose_log())}
+    logs = {}
+    if names:
+        logs = simulate_sensors(truth, names=names, seed=seed, localisation=rung.localisation)
+        written.update(write_sensor_folder(out, logs))
+    if bag is not None:
+        from curvitrack.io.bags import write_simulation_bag
+
+        written["bag"] = write_simulation_bag(bag, truth.to_pose_log(), logs)
+    return written
+
+
+def chase_of(scenario, vessel, speed, duration, rung, landing_time):
+    """The chase of ``simulate --uav``: the study's closed loop (``ChaseConfig`` defaults, the
+    UAV starting while following, AprilTag poses only) over this vessel run, with the rung's
+    disturbances and localisation error; an InputError names what the vehicles cannot fly."""
+    from curvitrack.configbase import build_config
+    from curvitrack.sim.chase_config import ChaseConfig, check_chase
+
+    if landing_time is not None:
+        require_finite("--landing-time", landing_time, non_negative=True)
+    values = ChaseConfig().model_dump()
+    values.update(
+        scenario=scenario, vessel=vessel, speed=speed, duration=duration,
+        sea_state=rung.sea_state, uav_start="following", landing_time=landing_time,
+        sensors=("apriltag",), localisation=rung.localisation.model_dump(),
+    )  # fmt: skip
+    values["vessel_sim"]["disturbances"] = rung.disturbances.model_dump()
+    config = build_config(ChaseConfig, values, source="simulate --uav")
+    check_chase(config)
+    return config
+
+
+def _fly(scenario, vessel, speed, duration, seed, rung, landing_time, predictor, out, bag, quiet):
+    """The chase over the vessel (``--uav``): its logs, the bag; (files, outcome)."""
+    from tqdm import tqdm
+
+    from curvitrack.io.poselog import write_pose_log
+    from curvitrack.io.table import write_table
+    from curvitrack.ros.convert import PATH_RATE_HZ
+    from curvitrack.sim.closed_loop import run_chase
+    from curvitrack.sim.flight_record import FlightRecorder
+
+    config = chase_of(scenario, vessel, speed, duration, rung, landing_time)
+    config.autopilot_config(predictor)  # an unknown predictor: before the run
+    bar_format = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]"
+    with tqdm(total=duration, disable=quiet, desc="chase", bar_format=bar_format) as bar:
+        recorder = FlightRecorder(bar)
+        result = run_chase(config, predictor, seed, on_tick=recorder)
+    truth = recorder.truth_log()
+    written = {"truth": write_pose_log(out / "truth.csv", truth)}
+    marker = recorder.marker_log()
+    if marker is not None:
+        written["apriltag"] = write_pose_log(out / "apriltag.csv", marker)
+    written["uav"] = write_pose_log(out / "uav.csv", recorder.uav_log())
+    written["commands"] = write_table(out / "commands.csv", recorder.commands_columns())
+    if bag is not None:
+        from curvitrack.io.bags import write_simulation_bag
+
+        every = max(1, round(config.control_rate / PATH_RATE_HZ))
+        written["bag"] = write_simulation_bag(
+            bag, truth, {}, recorder, path_every=every, dt_p=config.mpc.dt_p
+        )
+    contact = result.contact
+    outcome = {
+        "end": "time" if contact is None else contact.kind,
+        "success": result.success,
+        "offset_m": None if contact is None else contact.offset,
+        "simulated_s": float(result.t[-1]) if len(result.t) else 0.0,
+        "ticks": len(recorder.t),
+    }
+    return written, outcome

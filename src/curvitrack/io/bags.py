@@ -22,7 +22,7 @@ import shutil
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -32,6 +32,9 @@ from curvitrack.errors import InputError
 from curvitrack.geometry import quaternion_from_euler_zyx, yaw_from_quaternion
 from curvitrack.io.poselog import PoseLog
 from curvitrack.io.table import SkipReport
+
+if TYPE_CHECKING:
+    from curvitrack.sim.flight_record import FlightRecorder
 
 #: message types a pose log can be read from -> how to reach (header, position, orientation)
 POSE_TYPES = (
@@ -205,25 +208,93 @@ class BagWriter:
         (roll and pitch rates are not written)."""
         from curvitrack.geometry import rotation_zyx
 
-        g = self._types
         roll, pitch, heading = attitude
-        px, py, pz = np.asarray(position, dtype=float).reshape(3)
         body_velocity = rotation_zyx(roll, pitch, heading).T @ np.asarray(velocity_world, float)
+        quaternion = quaternion_from_euler_zyx(roll, pitch, heading)
+        twist = (body_velocity, (0.0, 0.0, heading_rate))
+        self._odometry(topic, t, position, quaternion, twist, child_frame_id)
+
+    def body_odometry(
+        self,
+        topic: str,
+        t: float,
+        position: ArrayLike,
+        rotation: ArrayLike,
+        velocity_world: ArrayLike,
+        body_rates: ArrayLike,
+        child_frame_id: str,
+    ) -> None:
+        """A ``nav_msgs/Odometry`` of a body at ``position`` [m] with ``rotation`` (body to
+        world), world velocity [m/s] and body rates [rad/s] (the UAV's: as ``sim-ros`` sends)."""
+        from curvitrack.ros.convert import odometry_fields
+
+        rotation = np.asarray(rotation, dtype=float)
+        position = np.asarray(position, dtype=float)
+        quaternion, linear, angular = odometry_fields(
+            position, rotation, velocity_world, body_rates
+        )
+        self._odometry(topic, t, position, quaternion, (linear, angular), child_frame_id)
+
+    def _odometry(
+        self,
+        topic: str,
+        t: float,
+        position: ArrayLike,
+        quaternion: Sequence[float],
+        twist: tuple[ArrayLike, ArrayLike],
+        child_frame_id: str,
+    ) -> None:
+        g = self._types
+        px, py, pz = (float(v) for v in np.asarray(position, dtype=float).reshape(3))
+        qx, qy, qz, qw = (float(v) for v in quaternion)
+        pose = g["geometry_msgs/msg/Pose"](
+            position=g["geometry_msgs/msg/Point"](x=px, y=py, z=pz),
+            orientation=g["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
+        )
         covariance = np.zeros(36)
         msg = g["nav_msgs/msg/Odometry"](
             header=self._header(t),
             child_frame_id=child_frame_id,
-            pose=g["geometry_msgs/msg/PoseWithCovariance"](
-                pose=self._pose(px, py, pz, roll, pitch, heading), covariance=covariance
-            ),
+            pose=g["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=covariance),
             twist=g["geometry_msgs/msg/TwistWithCovariance"](
                 twist=g["geometry_msgs/msg/Twist"](
-                    linear=self._vector(body_velocity), angular=self._vector((0, 0, heading_rate))
+                    linear=self._vector(twist[0]), angular=self._vector(twist[1])
                 ),
                 covariance=covariance,
             ),
         )
         self._write(topic, "nav_msgs/msg/Odometry", t, msg)
+
+    def twist(self, topic: str, t: float, velocity: ArrayLike, heading_rate: float) -> None:
+        """A ``geometry_msgs/TwistStamped`` in the node's ``~cmd_vel`` convention: linear = the
+        world velocity [m/s], angular.z = the heading rate [rad/s]."""
+        g = self._types
+        msg = g["geometry_msgs/msg/TwistStamped"](
+            header=self._header(t),
+            twist=g["geometry_msgs/msg/Twist"](
+                linear=self._vector(velocity), angular=self._vector((0.0, 0.0, heading_rate))
+            ),
+        )
+        self._write(topic, "geometry_msgs/msg/TwistStamped", t, msg)
+
+    def text(self, topic: str, t: float, data: str) -> None:
+        """A ``std_msgs/String``, recorded at ``t`` [s]."""
+        self._write(topic, "std_msgs/msg/String", t, self._types["std_msgs/msg/String"](data=data))
+
+    def path_message(self, topic: str, t: float, points: Sequence[ArrayLike]) -> None:
+        """A ``nav_msgs/Path`` stamped ``t`` [s]: ``points`` = (times [s], x, y, z, heading), one
+        level ``PoseStamped`` per time."""
+        g = self._types
+        times, x, y, z, heading = (np.asarray(column, dtype=float) for column in points)
+        poses = [
+            g["geometry_msgs/msg/PoseStamped"](
+                header=self._header(float(times[k])),
+                pose=self._pose(x[k], y[k], z[k], 0.0, 0.0, float(heading[k])),
+            )
+            for k in range(len(times))
+        ]
+        msg = g["nav_msgs/msg/Path"](header=self._header(t), poses=poses)
+        self._write(topic, "nav_msgs/msg/Path", t, msg)
 
     def point(self, topic: str, t: float, position: ArrayLike, t_record: float | None) -> None:
         """A ``geometry_msgs/PointStamped`` [m] stamped ``t`` [s], recorded at ``t_record``."""
@@ -266,14 +337,39 @@ SENSOR_TOPICS = {
     "uvdar": "/uvdar/deck_pose",
     "gnss": "/gnss/position",
 }
+#: topics of ``simulate --uav --bag``: the curvitrack-ros node's (node name curvitrack), so that
+#: the bag's marker poses and odometry can be played into the node
+FLIGHT_TOPICS = {
+    "deck_pose": "/curvitrack/deck_pose",
+    "uav_odom": "/curvitrack/uav_odom",
+    "cmd_vel": "/curvitrack/cmd_vel",
+    "mode": "/curvitrack/mode",
+    "predicted_path": "/curvitrack/predicted_path",
+    "planned_path": "/curvitrack/planned_path",
+}
 
 
-def write_simulation_bag(path: str | Path, truth: PoseLog, sensors: dict[str, Any]) -> Path:
+def write_simulation_bag(
+    path: str | Path,
+    truth: PoseLog,
+    sensors: dict[str, Any],
+    flight: FlightRecorder | None = None,
+    path_every: int = 1,
+    dt_p: float = 0.0,
+) -> Path:
     """The run of ``curvitrack simulate`` as a bag (docs/ros.md): the truth as
     ``nav_msgs/Odometry`` on /truth (child frame ``deck``), the pose sensors' detections as
     ``PoseStamped`` and the GNSS as ``PointStamped``, each stamped with its measurement time and
     recorded at its arrival (``t_received``). The IMU log is not written (its level-frame
-    accelerations without gravity are not a ``sensor_msgs/Imu``)."""
+    accelerations without gravity are not a ``sensor_msgs/Imu``).
+
+    With ``flight`` (``simulate --uav``), on :data:`FLIGHT_TOPICS`: the marker poses the
+    Autopilot took, the UAV's odometry (child frame ``uav``), the command (``TwistStamped``) and
+    the mode (``String``) at every tick, the deck forecast and the MPC's plan (``nav_msgs/Path``,
+    plan steps of ``dt_p`` [s]) at every ``path_every``-th tick from the first.
+    """
+    from curvitrack.ros.convert import command_paths, mode_text
+
     extras = truth.extras
     with BagWriter(path) as writer:
         for k in range(len(truth)):
@@ -286,8 +382,13 @@ def write_simulation_bag(path: str | Path, truth: PoseLog, sensors: dict[str, An
                 float(extras["heading_rate"][k]),
                 child_frame_id="deck",
             )
-        for name, topic in SENSOR_TOPICS.items():
-            log = sensors.get(name)
+        logs = dict(sensors)
+        topics = dict(SENSOR_TOPICS)
+        marker = None if flight is None else flight.marker_log()
+        if marker is not None:  # what the Autopilot took: the node's input topic
+            logs["apriltag"], topics["apriltag"] = marker, FLIGHT_TOPICS["deck_pose"]
+        for name, topic in topics.items():
+            log = logs.get(name)
             if log is None:
                 continue
             received = log.extras["t_received"] if name != "gnss" else log["t_received"]
@@ -298,4 +399,21 @@ def write_simulation_bag(path: str | Path, truth: PoseLog, sensors: dict[str, An
                 else:
                     pose = (log.x[k], log.y[k], log.z[k], log.heading[k])
                     writer.pose(topic, float(log.t[k]), pose, float(received[k]))
+        if flight is None:
+            return Path(path)
+        for k, (t, uav, command) in enumerate(
+            zip(flight.t, flight.uav, flight.commands, strict=True)
+        ):
+            writer.body_odometry(
+                FLIGHT_TOPICS["uav_odom"], t, uav.position, uav.rotation, uav.velocity,
+                uav.body_rates, child_frame_id="uav",
+            )  # fmt: skip
+            writer.twist(FLIGHT_TOPICS["cmd_vel"], t, command.velocity, command.heading_rate)
+            writer.text(FLIGHT_TOPICS["mode"], t, mode_text(command))
+            if k % path_every == 0:
+                forecast, plan = command_paths(command, dt_p)
+                if forecast is not None:
+                    writer.path_message(FLIGHT_TOPICS["predicted_path"], t, forecast)
+                if plan is not None:
+                    writer.path_message(FLIGHT_TOPICS["planned_path"], t, plan)
     return Path(path)

@@ -136,3 +136,40 @@ def odometry_fields(
         tuple(float(v) for v in body_velocity),
         tuple(float(v) for v in body_rates),
     )
+
+
+#: the forecast and the MPC's plan go out at this rate [Hz] (``~path_rate``, ``simulate --bag``):
+#: at every tick they would cost the command's latency
+PATH_RATE_HZ = 10.0
+
+PathPoints = tuple[NDArray[np.float64], ...]
+
+
+def mode_text(command: Any, reason: str | None = None) -> str:
+    """The ``~mode`` string of a tick: the mission's mode (``:phase`` in a landing) and the
+    tick's events in brackets (``follow [abort: abort requested]``); or ``reason`` when there is
+    no command (why the velocity is zero)."""
+    if command is None:
+        return str(reason)
+    mode = command.mode.value
+    if command.phase is not None:
+        mode = f"{mode}:{command.phase.value}"
+    if command.events:
+        mode += " [" + "; ".join(f"{e.kind}: {e.detail}" for e in command.events) + "]"
+    return mode
+
+
+def command_paths(command: Any, dt_p: float) -> tuple[PathPoints | None, PathPoints | None]:
+    """(times [s], x, y, z, heading) of the deck forecast at the MPC's reference times and of
+    the MPC's predicted UAV states (steps of ``dt_p`` [s] after the tick); None where the tick
+    has none or it is not finite (``~predicted_path``, ``~planned_path``)."""
+    forecast = plan = None
+    f = command.forecast
+    if f is not None and np.all(np.isfinite([f.x, f.y, f.z, f.heading])):
+        forecast = (np.asarray(f.t), f.x, f.y, f.z, f.heading)
+    states = command.planned_states
+    if states is not None and np.all(np.isfinite(states)):
+        times = command.t + dt_p * np.arange(1, len(states) + 1)
+        columns = states[:, [UavState.X, UavState.Y, UavState.Z, UavState.HEADING]].T
+        plan = (times, *columns)
+    return forecast, plan

@@ -31,7 +31,15 @@ from curvitrack.control.autopilot import Autopilot, Command
 from curvitrack.control.autopilot_config import AutopilotConfig
 from curvitrack.errors import InputError
 from curvitrack.geometry import quaternion_from_euler_zyx
-from curvitrack.ros.convert import NSEC_PER_SEC, OdometryState, deck_measurement, stamp_seconds
+from curvitrack.ros.convert import (
+    NSEC_PER_SEC,
+    PATH_RATE_HZ,
+    OdometryState,
+    command_paths,
+    deck_measurement,
+    mode_text,
+    stamp_seconds,
+)
 from curvitrack.ros.tick_slots import TickSlots
 
 NODE_NAME = "curvitrack"
@@ -44,9 +52,7 @@ DEFAULT_FRAME = "world"
 DEFAULT_ODOM_TIMEOUT = 0.2
 #: wall-time samples kept for ~timing
 TIMING_SAMPLES = 100_000
-#: the forecast and the MPC's plan are published at this rate [Hz] (for rviz / Foxglove; at
-#: every tick they would cost the command's latency)
-DEFAULT_PATH_RATE_HZ = 10.0
+DEFAULT_PATH_RATE_HZ = PATH_RATE_HZ
 #: tick at a marker pose's arrival (one tick per period still); False: the fixed grid
 DEFAULT_TICK_ON_POSE = True
 
@@ -253,12 +259,7 @@ class AutopilotNode:
         done = time.perf_counter()
         self.tick_times.append(done - start)
         self.latencies.extend(done - arrival for arrival in arrivals)
-        mode = reason if command is None else command.mode.value
-        if command is not None and command.phase is not None:
-            mode = f"{mode}:{command.phase.value}"
-        if command is not None and command.events:  # e.g. "follow [abort: abort requested]"
-            mode += " [" + "; ".join(f"{e.kind}: {e.detail}" for e in command.events) + "]"
-        self.mode_pub.publish(self._string(data=mode))
+        self.mode_pub.publish(self._string(data=mode_text(command, reason)))
         if command is not None and self.path_every and self.ticks % self.path_every == 0:
             self._publish_paths(stamp, command)
         return command
@@ -292,14 +293,11 @@ class AutopilotNode:
         return path
 
     def _publish_paths(self, stamp: Any, command: Command) -> None:
-        f = command.forecast
-        if f is not None and np.all(np.isfinite([f.x, f.y, f.z, f.heading])):
-            self.predicted_pub.publish(self._path(stamp, f.t, f.x, f.y, f.z, f.heading))
-        plan = command.planned_states
-        if plan is not None and np.all(np.isfinite(plan)):
-            times = command.t + self.autopilot.config.mpc.dt_p * np.arange(1, len(plan) + 1)
-            columns = plan[:, [0, 3, 6, 9]].T  # x, y, z, heading (UavState layout)
-            self.planned_pub.publish(self._path(stamp, times, *columns))
+        forecast, plan = command_paths(command, self.autopilot.config.mpc.dt_p)
+        if forecast is not None:
+            self.predicted_pub.publish(self._path(stamp, *forecast))
+        if plan is not None:
+            self.planned_pub.publish(self._path(stamp, *plan))
 
 
 def _flag(name: str, value: Any) -> bool:

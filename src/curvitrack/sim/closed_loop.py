@@ -22,16 +22,23 @@ generators seeded by ``seed``, so a run is reproducible.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
-from curvitrack.control.autopilot import Autopilot, AutopilotMeasurement
+from curvitrack.control.autopilot import Autopilot, AutopilotMeasurement, Command
 from curvitrack.sim.chase_config import ChaseConfig, check_chase
 from curvitrack.sim.chase_log import ChaseLog, ChaseResult, RunSummary
 from curvitrack.sim.chase_world import ChaseWorld, Contact
 from curvitrack.sim.sensor_suite import SensorSuite
 
+#: called at every control tick with the world, the command and the measurements it took
+TickObserver = Callable[[ChaseWorld, Command, list[AutopilotMeasurement]], None]
 
-def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResult:
-    """Run one chase (module docstring) with the USV predictor ``predictor_name`` and ``seed``.
+
+def run_chase(
+    config: ChaseConfig, predictor_name: str, seed: int, on_tick: TickObserver | None = None
+) -> ChaseResult:
+    """Run one chase (module docstring) with the USV predictor ``predictor_name`` and ``seed``;
+    ``on_tick`` sees every tick (e.g. :class:`~curvitrack.sim.flight_record.FlightRecorder`).
 
     Raises:
         InputError: unknown predictor, vessel, sea state; a seed that is not a non-negative
@@ -55,10 +62,12 @@ def run_chase(config: ChaseConfig, predictor_name: str, seed: int) -> ChaseResul
                 landing_requested = world.t >= config.landing_time
                 if landing_requested:
                     autopilot.request_landing()
-            command = autopilot.tick(world.t, world.estimated_uav_state(), pending)
-            pending = []
+            batch, pending = pending, []
+            command = autopilot.tick(world.t, world.estimated_uav_state(), batch)
             world.command(world.t, command.velocity, command.heading_rate)
             log.record(world, command)
+            if on_tick is not None:
+                on_tick(world, command, batch)
         if k == steps:
             break
         contact = world.advance((k + 1) * dt)
