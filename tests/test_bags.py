@@ -148,3 +148,118 @@ def test_ros_own_rosbag_reads_the_simulated_bag(tmp_path):
         assert msg.header.stamp.to_sec() == pytest.approx(t, rel=1e-9, abs=1e-9)
         assert msg.pose.position.x == pytest.approx(x, rel=1e-9, abs=1e-12)  # CSV: 10 digits
         assert msg.header.frame_id == "world"
+
+
+def _simulate_uav(out, bag, *extra):
+    argv = ["simulate", "--scenario", "triangle", "--speed", "1.2", "--duration", "10"]
+    argv += ["--seed", "1", "--out", str(out), "--bag", str(bag), "--quiet", "--uav"]
+    return main([*argv, "--landing-time", "3", *extra])
+
+
+@pytest.fixture(scope="module", params=[".bag", ".mcap"])
+def flown(request, tmp_path_factory):
+    """A chase flown by simulate --uav (landing requested at 3 s) and its bag."""
+    folder = tmp_path_factory.mktemp("flown")
+    bag = folder / f"run{request.param}"
+    assert _simulate_uav(folder / "run", bag) == 0
+    return folder / "run", bag
+
+
+def test_simulate_uav_bag_import_bag_round_trip(flown, tmp_path):
+    run, bag = flown
+    pairs = (("/curvitrack/uav_odom", "uav.csv"), ("/curvitrack/deck_pose", "apriltag.csv"))
+    for topic, csv in (*pairs, ("/truth", "truth.csv")):
+        out = tmp_path / f"{csv}.imported.csv"
+        assert main(["import-bag", str(bag), "--topic", topic, "--out", str(out)]) == 0
+        imported, original = read_pose_log(out), read_pose_log(run / csv)
+        _assert_same_poses(imported, original)
+        received = original.extras.get("t_received", original.t)  # truth, UAV: at its stamp
+        np.testing.assert_allclose(imported.extras["t_received"], received, atol=1e-9)
+
+
+def test_simulate_uav_bag_has_every_topic_with_its_messages(flown):
+    import json
+
+    from rosbags import highlevel, typesys
+
+    from curvitrack.io.table import read_table
+
+    run, bag = flown
+    ticks = len(read_pose_log(run / "truth.csv"))
+    commands = read_table(run / "commands.csv", ["t", "vx", "vy", "vz", "heading_rate"])[0]
+    outcome = json.loads((run / "run.json").read_text())["outcome"]
+    assert outcome["end"] == "touchdown" and outcome["success"] and outcome["ticks"] == ticks
+    store = typesys.get_typestore(typesys.Stores.ROS1_NOETIC)
+    with highlevel.AnyReader([bag], default_typestore=store) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        by_topic = {}
+        for connection, _, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            by_topic.setdefault(connection.topic, []).append(msg)
+    assert types == {
+        "/truth": "nav_msgs/msg/Odometry",
+        "/curvitrack/deck_pose": "geometry_msgs/msg/PoseStamped",
+        "/curvitrack/uav_odom": "nav_msgs/msg/Odometry",
+        "/curvitrack/cmd_vel": "geometry_msgs/msg/TwistStamped",
+        "/curvitrack/mode": "std_msgs/msg/String",
+        "/curvitrack/predicted_path": "nav_msgs/msg/Path",
+        "/curvitrack/planned_path": "nav_msgs/msg/Path",
+    }
+    markers = len(read_pose_log(run / "apriltag.csv"))
+    for topic in ("/truth", "/curvitrack/uav_odom", "/curvitrack/cmd_vel", "/curvitrack/mode"):
+        assert counts[topic] == ticks == len(commands["t"]), topic
+    assert counts["/curvitrack/deck_pose"] == markers > 0
+    every_other = (ticks + 1) // 2  # 10 Hz paths at the 20 Hz control rate
+    for topic in ("/curvitrack/predicted_path", "/curvitrack/planned_path"):
+        assert 0.8 * every_other <= counts[topic] <= every_other, (topic, counts[topic])
+    cmd = by_topic["/curvitrack/cmd_vel"]
+    got = [(m.twist.linear.x, m.twist.linear.y, m.twist.linear.z, m.twist.angular.z) for m in cmd]
+    want = np.column_stack([commands[name] for name in ("vx", "vy", "vz", "heading_rate")])
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)  # CSV: 10 digits
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in cmd]
+    np.testing.assert_allclose(stamps, commands["t"], atol=1e-9)
+    modes = [m.data for m in by_topic["/curvitrack/mode"]]
+    assert modes[0] == "search" and "follow" in modes and modes[-1] == "touchdown", modes[::20]
+    assert any(mode.startswith("landing:") for mode in modes)  # with the landing's phase
+    forecast = by_topic["/curvitrack/predicted_path"][0]
+    times = [p.header.stamp.sec + p.header.stamp.nanosec * 1e-9 for p in forecast.poses]
+    assert len(times) > 1 and np.all(np.diff(times) > 0)
+    assert forecast.header.frame_id == "world"
+
+
+def test_simulate_uav_bad_options_are_one_line_errors(tmp_path, capsys):
+    base = ["simulate", "--scenario", "triangle", "--speed", "1", "--duration", "2"]
+    base += ["--out", str(tmp_path / "sim"), "--quiet"]
+    cases = [
+        (["--landing-time", "3"], "--landing-time needs --uav"),
+        (["--predictor", "lkf12"], "--predictor needs --uav"),
+        (["--uav", "--predictor", "nope"], "unknown method 'nope'; valid methods: curvitrack"),
+        (["--uav", "--sensors", "gnss"], "--sensors: with --uav"),
+        (["--uav", "--landing-time", "nan"], "--landing-time must be finite"),
+        (["--uav", "--landing-time", "-1"], "--landing-time must be >= 0"),
+        (["--uav", "--scenario", "straightish"], "unknown scenario 'straightish'"),
+        (["--uav", "--vessel", "raft"], "unknown vessel 'raft'"),
+        (["--uav", "--speed", "9"], "more than vessel 'wamv' can hold"),
+        (["--uav", "--bag", str(tmp_path / "run.db3")], "must end in .bag"),
+    ]
+    for extra, message in cases:
+        assert main([*base, *extra]) == 2, extra
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, err
+    assert not (tmp_path / "sim").exists()  # refused before any work
+
+
+def test_ros_own_rosbag_reads_the_flown_bag(flown):
+    """ROS 1's rosbag (skipped without it) reads the node's topics of simulate --uav."""
+    rosbag = pytest.importorskip("rosbag", reason="ROS 1's rosbag is not importable")
+    run, bag = flown
+    if bag.suffix != ".bag":
+        pytest.skip("rosbag reads ROS 1 bags")
+    with rosbag.Bag(str(bag)) as reader:
+        info = reader.get_type_and_topic_info().topics
+        assert info["/curvitrack/cmd_vel"].msg_type == "geometry_msgs/TwistStamped"
+        assert info["/curvitrack/predicted_path"].msg_type == "nav_msgs/Path"
+        assert info["/curvitrack/mode"].message_count == len(read_pose_log(run / "uav.csv"))
+        path = next(reader.read_messages(topics=["/curvitrack/predicted_path"]))[1]
+    assert len(path.poses) > 1 and path.header.frame_id == "world"

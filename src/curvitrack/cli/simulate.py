@@ -236,7 +236,12 @@ def chase_of(scenario, vessel, speed, duration, rung, landing_time):
     disturbances and localisation error; an InputError names what the vehicles cannot fly."""
     from curvitrack.configbase import build_config
     from curvitrack.sim.chase_config import ChaseConfig, check_chase
+    from curvitrack.sim.paths import SCENARIOS
+    from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS
 
+    valid = (*SCENARIOS, *REAL_WORLD_SCENARIOS)
+    if scenario not in valid:
+        raise InputError(f"unknown scenario {scenario!r}; valid scenarios: {', '.join(valid)}")
     if landing_time is not None:
         require_finite("--landing-time", landing_time, non_negative=True)
     values = ChaseConfig().model_dump()
@@ -257,12 +262,13 @@ def _fly(scenario, vessel, speed, duration, seed, rung, landing_time, predictor,
 
     from curvitrack.io.poselog import write_pose_log
     from curvitrack.io.table import write_table
+    from curvitrack.prediction.registry import check_method
     from curvitrack.ros.convert import PATH_RATE_HZ
     from curvitrack.sim.closed_loop import run_chase
     from curvitrack.sim.flight_record import FlightRecorder
 
+    check_method(predictor)  # one line naming the valid ones, before the run
     config = chase_of(scenario, vessel, speed, duration, rung, landing_time)
-    config.autopilot_config(predictor)  # an unknown predictor: before the run
     bar_format = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]"
     with tqdm(total=duration, disable=quiet, desc="chase", bar_format=bar_format) as bar:
         recorder = FlightRecorder(bar)
