@@ -310,3 +310,21 @@ def test_a_clock_that_jumps_back_restarts_the_autopilot(ros, recorded_chase):
         client.close()
     finally:
         stop(process)
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"tick_on_pose": "maybe"}, "parameter ~tick_on_pose must be true or false, got 'maybe'"),
+        ({"rate": 0}, "parameter ~rate must be a finite number > 0, got 0.0"),
+    ],
+)
+def test_bad_parameters_stop_the_node_with_one_line(ros, params, message):
+    name = f"ap_bad_{next(iter(params))}"  # its own name: parameters stay on the server
+    process = ros.autopilot(name, chase_config="''", **params)
+    try:
+        assert process.wait(timeout=120) == 2
+    finally:
+        stop(process)
+    errors = [line for line in ros.log(name).splitlines() if line.startswith("error:")]
+    assert errors == [f"error: {message}"], ros.log(name)
