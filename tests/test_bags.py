@@ -250,12 +250,11 @@ def test_simulate_uav_bad_options_are_one_line_errors(tmp_path, capsys):
     assert not (tmp_path / "sim").exists()  # refused before any work
 
 
+@pytest.mark.parametrize("flown", [".bag"], indirect=True)  # rosbag reads ROS 1 bags
 def test_ros_own_rosbag_reads_the_flown_bag(flown):
     """ROS 1's rosbag (skipped without it) reads the node's topics of simulate --uav."""
     rosbag = pytest.importorskip("rosbag", reason="ROS 1's rosbag is not importable")
     run, bag = flown
-    if bag.suffix != ".bag":
-        pytest.skip("rosbag reads ROS 1 bags")
     with rosbag.Bag(str(bag)) as reader:
         info = reader.get_type_and_topic_info().topics
         assert info["/curvitrack/cmd_vel"].msg_type == "geometry_msgs/TwistStamped"
