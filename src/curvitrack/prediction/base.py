@@ -137,14 +137,12 @@ class Predictor(ABC, Generic[ConfigT]):
     @property
     def state(self) -> Array:
         """Copy of the state vector (layout documented by the subclass)."""
-        self._require_initialised()
-        return self._x.copy()
+        return self._require_initialised()[1].copy()
 
     @property
     def covariance(self) -> Array:
         """Copy of the state covariance."""
-        self._require_initialised()
-        return self._P.copy()
+        return self._require_initialised()[2].copy()
 
     # ----------------------------------------------------------------------------- update
     def update(self, measurement: Measurement) -> UpdateResult:
@@ -174,7 +172,7 @@ class Predictor(ABC, Generic[ConfigT]):
             else False
         )
         if self.t is None or lost:
-            if not is_pose:
+            if not isinstance(measurement, PoseMeasurement):
                 return self._reject(NO_POSE_YET)
             if self.t is not None:
                 self.reinitialisations += 1
@@ -194,14 +192,15 @@ class Predictor(ABC, Generic[ConfigT]):
             if is_pose:
                 self._outliers_in_a_row = 0
         else:
-            self.rejections[result.reason] += 1
+            self.rejections[_reason(result)] += 1
             if is_pose:
                 self._outliers_in_a_row += 1
         return result
 
     def _step(self, measurement: Measurement) -> UpdateResult:
         """Propagate to the measurement's time and correct with it."""
-        x, P = self._propagate(self._x, self._P, measurement.t - self.t)
+        t, x, P = self._require_initialised()
+        x, P = self._propagate(x, P, measurement.t - t)
         corrected = self._correct(x, P, measurement)
         if isinstance(corrected, float):
             return GATED
@@ -228,13 +227,14 @@ class Predictor(ABC, Generic[ConfigT]):
         if result.accepted:
             self.accepted += 1
         else:
-            self.rejections[result.reason] += 1
+            self.rejections[_reason(result)] += 1
         return result
 
     def _remember(self, measurement: Measurement) -> None:
         history = self._history
-        history.append((measurement, self.t, self._x, self._P))
-        horizon = self.t - self._replay_window_s
+        t, x, P = self._require_initialised()
+        history.append((measurement, t, x, P))
+        horizon = t - self._replay_window_s
         while len(history) > 1 and history[1][1] <= horizon:
             history.popleft()
 
@@ -268,27 +268,30 @@ class Predictor(ABC, Generic[ConfigT]):
         if not math.isfinite(float(forecast.pose.sum() + forecast.covariance.sum())):
             rows = ~np.all(np.isfinite(forecast.pose), axis=1)
             rows |= ~np.all(np.isfinite(forecast.covariance), axis=(1, 2))
-            bad = float(h[np.flatnonzero(rows)[0]]) if rows.any() else float(h.max())
+            ahead = float(h[np.flatnonzero(rows)[0]]) if rows.any() else float(h.max())
             raise InputError(
-                f"{self.method}: the prediction {bad:g} s ahead is not finite (the model "
+                f"{self.method}: the prediction {ahead:g} s ahead is not finite (the model "
                 "diverged); use shorter horizons"
             )
         return forecast
 
     def predict_at(self, times: ArrayLike) -> PosePrediction:
         """Predicted poses at absolute ``times`` [s], none before the latest measurement."""
-        self._require_initialised()
+        now = self._require_initialised()[0]
         t = np.atleast_1d(np.asarray(times, dtype=float))
-        if (t < self.t).any():
-            bad = float(t[np.flatnonzero(t < self.t)[0]])
+        if (t < now).any():
+            bad = float(t[np.flatnonzero(t < now)[0]])
             raise InputError(
-                f"asked for a prediction at t = {bad} s, before the filter time {self.t} s"
+                f"asked for a prediction at t = {bad} s, before the filter time {now} s"
             )
-        return self.predict(t - self.t)
+        return self.predict(t - now)
 
-    def _require_initialised(self) -> None:
-        if self.t is None:
+    def _require_initialised(self) -> tuple[float, Array, Array]:
+        """The filter time [s], state and covariance; an error before the first pose."""
+        t, x, P = self.t, self._x, self._P
+        if t is None or x is None or P is None:
             raise InputError(f"{self.method} has no state yet: update it with a pose first")
+        return t, x, P
 
     # ----------------------------------------------------------------------------- subclass
     @abstractmethod
@@ -306,6 +309,13 @@ class Predictor(ABC, Generic[ConfigT]):
     @abstractmethod
     def _forecast(self, horizons: Array) -> PosePrediction:
         """Predictions at ``horizons`` >= 0 seconds after ``self.t``."""
+
+
+def _reason(result: UpdateResult) -> str:
+    """The reason of a rejected update (every rejection names one)."""
+    if result.reason is None:
+        raise ValueError("a rejected update must name its reason")
+    return result.reason
 
 
 def grid_steps(horizons: Array, step: float) -> tuple[int, Array]:

@@ -52,6 +52,8 @@ CURVITRACK_TUNED: dict[bool, dict[str, float]] = {
         "lateral_drag_per_s": 0.5,
     },
 }
+# The defaults of the (default) adaptive form; _tuned_defaults gives the fixed form its own.
+_ADAPTIVE_TUNED = CURVITRACK_TUNED[True]
 
 
 class PoseNoise(Config):
@@ -272,7 +274,9 @@ class CurviTrackConfig(FilterConfig):
         "process noise to manoeuvres; False is the paper's fixed form",
     )
     lateral_drag_per_s: float = Field(
-        None, ge=0, description="Ky/m, lateral drag [1/s] (the prior when adaptive); tuned"
+        _ADAPTIVE_TUNED["lateral_drag_per_s"],
+        ge=0,
+        description="Ky/m, lateral drag [1/s] (the prior when adaptive); tuned",
     )
     hold_surge: bool = Field(
         True,
@@ -282,13 +286,21 @@ class CurviTrackConfig(FilterConfig):
     )
     calibration: DragCalibrationConfig = DragCalibrationConfig()
     noise_adaptation: NoiseAdaptationConfig = NoiseAdaptationConfig()
-    position_noise: float = Field(None, gt=0, description="x, y random walk [m/sqrt(s)]; tuned")
+    position_noise: float = Field(
+        _ADAPTIVE_TUNED["position_noise"], gt=0, description="x, y random walk [m/sqrt(s)]; tuned"
+    )
     z_noise: float = Field(0.3, gt=0, description="z random walk [m/sqrt(s)]")
     heading_noise: float = Field(0.02, gt=0, description="heading random walk [rad/sqrt(s)]")
-    velocity_noise: float = Field(None, gt=0, description="vx, vy random walk [m/s/sqrt(s)]; tuned")
+    velocity_noise: float = Field(
+        _ADAPTIVE_TUNED["velocity_noise"],
+        gt=0,
+        description="vx, vy random walk [m/s/sqrt(s)]; tuned",
+    )
     vertical_velocity_noise: float = Field(1.0, gt=0, description="vz random walk [m/s/sqrt(s)]")
     heading_rate_noise: float = Field(
-        None, gt=0, description="heading-rate random walk [rad/s/sqrt(s)]; tuned"
+        _ADAPTIVE_TUNED["heading_rate_noise"],
+        gt=0,
+        description="heading-rate random walk [rad/s/sqrt(s)]; tuned",
     )
     velocity_heading_rate_correlation: float = Field(
         -0.3, description="correlation of vx, vy with heading-rate process noise (paper: -0.3)"

@@ -184,7 +184,7 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
         """Forecast positions ``x + i y`` [m] ``selection_horizon_s`` ahead, one per rate."""
         step = self.config.prediction_step_s
         n = max(1, round(self.config.calibration.selection_horizon_s / step))
-        px, py, _, heading, vx, vy, _, rate = self._x.tolist()
+        px, py, _, heading, vx, vy, _, rate = self._require_initialised()[1].tolist()
         surge, sway = (float(v) for v in world_to_body_xy(heading, vx, vy))
         steps = np.arange(n)
         phase = np.exp(1j * (heading + rate * step * steps))
@@ -236,8 +236,9 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
     def _step(self, measurement: Measurement) -> UpdateResult:
         """Propagate and correct; a gated pose is retried with the largest noise scale."""
         noise = self._noise
-        dt = measurement.t - self.t
-        x, P = self._propagate(self._x, self._P, dt)
+        t, x, P = self._require_initialised()
+        dt = measurement.t - t
+        x, P = self._propagate(x, P, dt)
         result = self._correct_with_distance(x, P, measurement)
         if isinstance(result, float) and noise.retries:
             P = P + self._max_scale * self._onset_noise
@@ -272,7 +273,7 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
         return new
 
     def _forecast(self, horizons: Array) -> PosePrediction:
-        x, P = self._x, self._P
+        t, x, P = self._require_initialised()
         step = self.config.prediction_step_s
         n_steps, position = grid_steps(horizons, step)
         px, py, pz, heading0, vx, vy, vz, rate = x.tolist()
@@ -301,7 +302,7 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
         velocity[:, :2] = speed.view(np.float64).reshape(n, 2)
         velocity[:, 2] = vz
         velocity[:, 3] = rate
-        return PosePrediction(self.t + horizons, pose, velocity, self._pose_covariance(P, position))
+        return PosePrediction(t + horizons, pose, velocity, self._pose_covariance(P, position))
 
 
 def _integrated_noise(intensity: Array, duration: float) -> Array:

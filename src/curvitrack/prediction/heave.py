@@ -66,8 +66,8 @@ class HeavePredictor:
         self._times: deque[float] = deque()
         self._heights: deque[float] = deque()
         self.frequencies = np.empty(0)  # identified mode frequencies [rad/s]
-        self._theta: Array | None = None
-        self._P: Array | None = None
+        #: the mode model's coefficients and their covariance, once the modes are identified
+        self._fit: tuple[Array, Array] | None = None
         self._t0 = 0.0
         self._last_fit = -math.inf
         self.t: float | None = None
@@ -77,32 +77,35 @@ class HeavePredictor:
         """Take one deck height sample z [m] at time t [s] (strictly increasing)."""
         if not (math.isfinite(t) and math.isfinite(z)):
             return self._reject(NON_FINITE)
-        if self.t is not None and t <= self.t:
+        last = self.t
+        if last is not None and t <= last:
             return self._reject(NOT_INCREASING)
         c = self.config
-        if self.t is not None and t - self.t > c.reinit_gap_s:
+        if last is not None and t - last > c.reinit_gap_s:
             self._times.clear()
             self._heights.clear()
             self._recent.clear()
-            self._theta = self._P = None
+            self._fit = None
             self.frequencies = np.empty(0)
             self._last_fit = -math.inf
-        if self._theta is not None:
-            self._theta_time_update(t - self.t)
+        if self._fit is not None and last is not None:  # a fit exists only after samples
+            theta, P = self._fit
+            P = self._theta_time_update(P, t - last)
             h = self._regressors(np.array([t]))[0]
-            C = self._P @ h
+            C = P @ h
             S = np.array([[h @ C + c.measurement_std**2]])
             result = gated_update(
-                self._theta,
-                self._P,
-                np.array([z - h @ self._theta]),
+                theta,
+                P,
+                np.array([z - h @ theta]),
                 S,
                 C[:, None],
                 self._threshold,
             )
             if isinstance(result, float):
+                self._fit = theta, P  # the grown covariance stands; self.t stays as it was
                 return self._reject(OUTLIER)
-            self._theta, self._P, _ = result
+            self._fit = result[0], result[1]
         self.t = t
         times, heights = self._times, self._heights
         times.append(t)
@@ -157,8 +160,9 @@ class HeavePredictor:
         self._t0 = times[-1]
         H = self._regressors(times)
         theta, *_ = np.linalg.lstsq(H, values, rcond=None)
-        self._theta = theta
-        self._P = c.measurement_std**2 * np.linalg.pinv(H.T @ H)
+        P = c.measurement_std**2 * np.linalg.pinv(H.T @ H)
+        # float64 in, float64 out (numpy's stubs say only "floating"): no conversion happens
+        self._fit = np.asarray(theta, dtype=np.float64), np.asarray(P, dtype=np.float64)
 
     def _regressors(self, t: Array) -> Array:
         """Rows [1, cos(w_i tau), sin(w_i tau), ...] for tau = t - t0, shape (N, 1 + 2 m)."""
@@ -169,9 +173,10 @@ class HeavePredictor:
         H[:, 2::2] = np.sin(phase)
         return H
 
-    def _theta_time_update(self, dt: float) -> None:
+    def _theta_time_update(self, P: Array, dt: float) -> Array:
+        """The coefficients' covariance after ``dt`` [s] of random walk."""
         noise = self.config.amplitude_noise**2 * dt
-        self._P = self._P + noise * np.eye(len(self._P))
+        return P + noise * np.eye(len(P))
 
     def predict(self, horizons: ArrayLike) -> HeavePrediction:
         """Deck z, dz/dt and std of z ``horizons`` (>= 0) seconds after the latest sample."""
@@ -180,33 +185,36 @@ class HeavePredictor:
         h = np.atleast_1d(np.asarray(horizons, dtype=float))
         if not np.isfinite(h).all() or (h < 0).any():
             raise InputError(f"horizons must be finite and >= 0 s, got {h.tolist()}")
-        t = self.t + h
-        if self._theta is None:  # not enough data for the modes yet: hold the mean
+        now = self.t
+        t = now + h
+        if self._fit is None:  # not enough data for the modes yet: hold the mean
             _, values = self._window()
             std = float(values.std()) if len(values) > 1 else self.config.measurement_std
             n = len(h)
             return HeavePrediction(t, np.full(n, values.mean()), np.zeros(n), np.full(n, std))
+        theta, P = self._fit
         H = self._regressors(t)
         dH = np.zeros_like(H)
         dH[:, 1::2] = -H[:, 2::2] * self.frequencies
         dH[:, 2::2] = H[:, 1::2] * self.frequencies
-        variance = np.sum((H @ self._P) * H, axis=1)
-        z, vz = H @ self._theta, dH @ self._theta
-        nowcast = self._nowcast(h)
+        variance = np.sum((H @ P) * H, axis=1)
+        z, vz = H @ theta, dH @ theta
+        nowcast = self._nowcast(h, theta, now)
         if nowcast is not None:
             z, vz = z + nowcast[0], vz + nowcast[1]
         return HeavePrediction(t, z, vz, np.sqrt(np.maximum(variance, 0)))
 
-    def _nowcast(self, h: Array) -> tuple[Array, Array] | None:
-        """The faded residual line (module docstring) and its rate at horizons ``h`` [s]; None
-        when off or when the nowcast window holds too few samples to fit it."""
+    def _nowcast(self, h: Array, theta: Array, now: float) -> tuple[Array, Array] | None:
+        """The faded residual line (module docstring) and its rate at horizons ``h`` [s] after
+        the latest sample at ``now`` [s], against the mode model ``theta``; None when off or
+        when the nowcast window holds too few samples to fit it."""
         c = self.config
         order = c.nowcast_order
         if c.nowcast_window_s <= 0.0 or len(self._recent) < order + 2:
             return None
         times, values = np.array(self._recent).T
-        residual = values - self._regressors(times) @ self._theta
-        V = np.vander(times - self.t, order + 1, increasing=True)
+        residual = values - self._regressors(times) @ theta
+        V = np.vander(times - now, order + 1, increasing=True)
         inverse = np.linalg.pinv(V.T @ V)  # (order + 1)^2: the normal equations' inverse
         coefficients = inverse @ (V.T @ residual)
         variances = c.measurement_std**2 * np.diag(inverse)

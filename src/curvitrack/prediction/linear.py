@@ -55,8 +55,10 @@ class LinearPredictor(Predictor[ConfigT]):
         step_noise = self._noise_rate * config.prediction_step_s
         self._step_noise_pp = step_noise[self._pose_blocks[0]]
         self._step_noise_vv = step_noise[self._pose_blocks[2]]
+        # A(0), Q(0) until the first time update (dt >= 0 never matches the -1 s sentinel)
         self._cached_dt = -1.0
-        self._A = self._Q = None
+        self._A: Array = np.eye(2 * n)
+        self._Q: Array = np.zeros_like(self._noise_rate)
         rows = {
             PoseMeasurement: (_as_rows(self.pose_rows), 3),
             PositionMeasurement: (_as_rows(self.pose_rows[:3]), None),

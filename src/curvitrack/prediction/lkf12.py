@@ -48,10 +48,10 @@ class Lkf12(LinearPredictor[Lkf12Config]):
         return np.diag(np.square(std))
 
     def _forecast(self, horizons: Array) -> PosePrediction:
-        x = self._x
+        t, x, P = self._require_initialised()
         velocity = np.empty((len(horizons), 4))
         velocity[:] = x[self._rate_index]
         pose = x[self._pose_index] + horizons[:, None] * velocity
         pose[:, 3] = wrap_to_pi(pose[:, 3])
-        covariance = self._pose_covariance(self._P, horizons / self.config.prediction_step_s)
-        return PosePrediction(self.t + horizons, pose, velocity, covariance)
+        covariance = self._pose_covariance(P, horizons / self.config.prediction_step_s)
+        return PosePrediction(t + horizons, pose, velocity, covariance)

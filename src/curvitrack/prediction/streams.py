@@ -60,8 +60,10 @@ def sensor_measurements(log: SensorLog) -> list[Measurement]:
         ]
     names = ("t", "roll", "pitch", "heading", "roll_rate", "pitch_rate", "heading_rate")
     return [
-        ImuMeasurement(*values, "imu", r)
-        for *values, r in zip(*(c[name].tolist() for name in names), received, strict=True)
+        ImuMeasurement(t, roll, pitch, heading, roll_rate, pitch_rate, heading_rate, "imu", r)
+        for t, roll, pitch, heading, roll_rate, pitch_rate, heading_rate, r in zip(
+            *(c[name].tolist() for name in names), received, strict=True
+        )
     ]
 
 

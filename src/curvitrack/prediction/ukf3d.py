@@ -197,7 +197,7 @@ class Ukf3d(Predictor[Ukf3dConfig]):
     def _forecast(self, horizons: Array) -> PosePrediction:
         step = self.config.forecast_step_s
         n_steps, position = grid_steps(horizons, step)
-        x, P = self._x, self._P
+        t, x, P = self._require_initialised()
         means = np.empty((n_steps + 1, DIMENSION))
         covariances = np.empty((n_steps + 1, 4, 4))
         means[0], covariances[0] = x, P[POSE_BLOCK]
@@ -219,7 +219,7 @@ class Ukf3d(Predictor[Ukf3dConfig]):
             state[:, 12],
             state[:, 5],
         ))  # fmt: skip
-        return PosePrediction(self.t + horizons, pose, velocity, covariance)
+        return PosePrediction(t + horizons, pose, velocity, covariance)
 
 
 def _pose_R(noise) -> Array:
