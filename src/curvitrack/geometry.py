@@ -9,6 +9,7 @@ I/O boundary only, with :func:`heading_from_nautical_deg`.
 from __future__ import annotations
 
 import math
+from typing import Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -16,14 +17,28 @@ from numpy.typing import ArrayLike, NDArray
 TWO_PI = 2.0 * math.pi
 
 
+@overload
+def wrap_to_pi(angle: float) -> float: ...
+@overload
+def wrap_to_pi(angle: NDArray[Any]) -> NDArray[np.float64]: ...
+@overload
+def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64] | float: ...
 def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64] | float:
-    """Wrap angles [rad] to [-pi, pi). Scalars give a float, arrays an array."""
+    """Wrap angles [rad] to [-pi, pi). Scalars (0-d arrays too) give a float, arrays an array."""
     wrapped = np.mod(np.asarray(angle, dtype=float) + math.pi, TWO_PI) - math.pi
     if np.ndim(wrapped) == 0:
         return float(wrapped)
     return wrapped
 
 
+@overload
+def angle_difference(a: float, b: float) -> float: ...
+@overload
+def angle_difference(a: NDArray[Any], b: ArrayLike) -> NDArray[np.float64]: ...
+@overload
+def angle_difference(a: ArrayLike, b: NDArray[Any]) -> NDArray[np.float64]: ...
+@overload
+def angle_difference(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64] | float: ...
 def angle_difference(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64] | float:
     """Smallest signed difference ``a - b`` [rad], in [-pi, pi)."""
     return wrap_to_pi(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
@@ -40,6 +55,12 @@ def unwrap_headings(start: float, headings: ArrayLike) -> NDArray[np.float64]:
     return start + wrap_to_pi(steps).cumsum()
 
 
+@overload
+def heading_from_nautical_deg(course_deg: float) -> float: ...
+@overload
+def heading_from_nautical_deg(course_deg: NDArray[Any]) -> NDArray[np.float64]: ...
+@overload
+def heading_from_nautical_deg(course_deg: ArrayLike) -> NDArray[np.float64] | float: ...
 def heading_from_nautical_deg(course_deg: ArrayLike) -> NDArray[np.float64] | float:
     """Nautical heading (deg, clockwise from north) -> ENU heading (rad, CCW from east)."""
     return wrap_to_pi(np.deg2rad(90.0 - np.asarray(course_deg, dtype=float)))

@@ -115,7 +115,8 @@ def read_bag_poses(path: str | Path, topic: str) -> PoseLog:
     table = table[keep]
     if len(table) == 0:
         raise InputError(f"{path}: topic {topic} has no usable pose message ({report.summary()})")
-    return PoseLog(*table[:, :5].T, extras={"t_received": table[:, 5]}, skipped=report)
+    t, x, y, z, heading = table[:, :5].T
+    return PoseLog(t, x, y, z, heading, extras={"t_received": table[:, 5]}, skipped=report)
 
 
 class BagWriter:
@@ -137,6 +138,7 @@ class BagWriter:
         store = typesys.Stores.ROS1_NOETIC if self.ros1 else typesys.Stores.ROS2_HUMBLE
         self.typestore = typesys.get_typestore(store)
         self._types = self.typestore.types
+        self._writer: rosbag1.Writer | rosbag2.Writer
         if self.ros1:
             self._inner = self._tmp / self.path.name
             self._writer = rosbag1.Writer(self._inner)
