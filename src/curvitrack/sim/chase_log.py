@@ -86,7 +86,7 @@ class ChaseLog:
 
     def __init__(self) -> None:
         self._t: list[float] = []
-        self._uav: list[tuple[float, float, float]] = []
+        self._uav: list[tuple[float, ...]] = []  # x, y, z
         self._deck: list[tuple[float, float, float]] = []
         self._mode: list[str] = []
         self._rate: list[float] = []

@@ -98,9 +98,12 @@ class ChaseWorld:
         if c.uav_start == "following":
             lead, velocity = 0.0, (*self.vessel.velocity_world, 0.0)
         else:
-            lead, velocity = c.uav_start_lead, (0.0, 0.0, 0.0)
-            if lead is None:
-                lead = c.speed**2 / (2.0 * c.mpc.constraints.horizontal.acceleration)
+            velocity = (0.0, 0.0, 0.0)
+            lead = (
+                c.uav_start_lead
+                if c.uav_start_lead is not None
+                else c.speed**2 / (2.0 * c.mpc.constraints.horizontal.acceleration)
+            )
         position = (
             s.x + lead * math.cos(s.heading),
             s.y + lead * math.sin(s.heading),

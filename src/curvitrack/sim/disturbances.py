@@ -303,7 +303,7 @@ def _wave_force_terms(
             f"vessel {vessel.name!r}: wave forces need its hull_length, which is not set"
         )
     volume = vessel.mass / config.water_density
-    terms = []
+    terms: list[tuple[float, ...]] = []
     columns = (waves.amplitude, waves.kx, waves.ky, waves.omega, waves.phase)
     for a, kx, ky, w, phi in zip(*(c.tolist() for c in columns), strict=True):
         gain = config.water_density * volume * a * w * w

@@ -133,8 +133,8 @@ class LosGuidance:
         start_index: int | None = 0,
     ) -> None:
         self.schedule = speed if isinstance(speed, SpeedSchedule) else None
-        if self.schedule is not None:
-            speed = self.schedule.at(0.0)[0]  # the run starts at arc length 0
+        if isinstance(speed, SpeedSchedule):
+            speed = speed.at(0.0)[0]  # the run starts at arc length 0
         elif not (math.isfinite(speed) and speed > 0.0):
             raise InputError(f"speed must be > 0 and finite, got {speed}")
         self.model = model
@@ -162,8 +162,8 @@ class LosGuidance:
         call (integrates the speed loop)."""
         c = self.config
         loc = self.path.locate(state.x, state.y, self._hint)
-        self._count_laps(loc.index)
-        self._hint = loc.index
+        self._count_laps(loc.segment)
+        self._hint = loc.segment
         self.location = loc
         u, v, r = state.surge, state.sway, state.yaw_rate
         ground_speed = math.hypot(u, v)

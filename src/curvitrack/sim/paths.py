@@ -134,14 +134,15 @@ class PathLocation(NamedTuple):
     """Where a point lies relative to a path.
 
     Attributes:
-        index: segment index (the segment from point ``index`` to ``index + 1``).
+        segment: segment index (the segment from point ``segment`` to ``segment + 1``; not
+            ``index``, which would shadow the tuple's ``index`` method).
         s: arc length of the closest point [m].
         cross_track: signed distance from the path [m], positive left of the path direction.
         heading: path tangent heading at the closest point [rad] (continuous).
         curvature: path curvature of that segment [1/m].
     """
 
-    index: int
+    segment: int
     s: float
     cross_track: float
     heading: float
@@ -259,7 +260,8 @@ class _Turtle:
 
     def __init__(self, x: float, y: float, heading: float, spacing: float) -> None:
         self.spacing = spacing
-        self.xs, self.ys, self.hs, self.ks = [x], [y], [heading], []
+        self.xs, self.ys, self.hs = [x], [y], [heading]
+        self.ks: list[float] = []
 
     def line(self, length: float) -> None:
         if length <= 0.0:

@@ -137,13 +137,16 @@ def _limit(name: str, speed: float, limit: float, reason: str) -> float:
     return speed
 
 
-def check_real_world_speed(name: str, speed: float, config: RealWorldConfig) -> float:
-    """Validate a commanded speed [m/s] for scenario ``name`` and return it; an unknown name or
-    a speed the scenario cannot hold is an :class:`InputError` naming it."""
+def check_real_world_speed(name: str, speed: float | None, config: RealWorldConfig) -> float:
+    """Validate a commanded speed [m/s] for scenario ``name`` (None: the scenario's default) and
+    return it; an unknown name or a speed the scenario cannot hold is an :class:`InputError`
+    naming it."""
     if name not in REAL_WORLD_SCENARIOS:
         raise InputError(
             f"unknown real-world scenario {name!r}; valid: {', '.join(REAL_WORLD_SCENARIOS)}"
         )
+    if speed is None:
+        speed = REAL_WORLD_SCENARIOS[name][0]
     if name == "land-board":
         return _limit(name, speed, config.land_board.max_speed, "a person drags the board at")
     if name == "towed-dinghy":
@@ -193,8 +196,6 @@ def simulate_real_world(
             the scenario cannot hold.
     """
     config = config or RealWorldConfig()
-    if speed is None and name in REAL_WORLD_SCENARIOS:
-        speed = REAL_WORLD_SCENARIOS[name][0]
     speed = check_real_world_speed(name, speed, config)
     duration = require_finite("duration", duration, positive=True)
     if name == "land-board":
@@ -284,7 +285,7 @@ class LandBoardSimulator(VesselKinematics):
         its heading is not its course)."""
         return self._u * math.cos(self._course), self._u * math.sin(self._course)
 
-    def deck(self) -> DeckMotion:
+    def deck(self) -> DeckMotion[float]:
         """No waves on land."""
         return DeckMotion(0.0, 0.0, 0.0, 0.0)
 
@@ -300,7 +301,7 @@ def land_board_run(
         sim.step(dt)
         rows.append((*sim.state[:6], *sim.velocity_world))
     x, y, heading, surge, sway, yaw_rate, vx, vy = np.asarray(rows).T
-    t = np.arange(steps + 1) * dt
+    t = np.arange(steps + 1, dtype=np.float64) * dt  # float steps: the same values, typed
     zero = np.zeros_like(t)
     return VesselTrajectory(
         t=t,
@@ -366,6 +367,8 @@ class TowedDinghySimulator(VesselKinematics):
             Disturbances(sim.disturbances, self.vessel, waves, seed) if active else None
         )
         self._m11 = self.vessel.mass + self.vessel.added_mass_surge
+        if self.vessel.hull_length is None:
+            raise ValueError("the dinghy preset must set hull_length (the tow line's bow point)")
         self._bow = 0.5 * self.vessel.hull_length
         self._phase = np.random.default_rng([int(seed), 0x544F57]).uniform(0.0, 2.0 * math.pi)
         self._omega = 2.0 * math.pi / tow.stroke_period
@@ -400,7 +403,7 @@ class TowedDinghySimulator(VesselKinematics):
         self.t += dt
         return self.state
 
-    def deck(self) -> DeckMotion:
+    def deck(self) -> DeckMotion[float]:
         """The deck's wave motion now (zeros on flat water)."""
         if self.waves is None:
             return DeckMotion(0.0, 0.0, 0.0, 0.0)

@@ -32,6 +32,7 @@ from curvitrack.prediction.measurements import (
 )
 from curvitrack.sim.chase_config import ChaseConfig
 from curvitrack.sim.chase_world import ChaseWorld
+from curvitrack.sim.localisation import LocalisationError
 from curvitrack.sim.quadrotor import QuadrotorState
 from curvitrack.sim.rangefinder import Rangefinder
 from curvitrack.sim.sensors import (
@@ -101,7 +102,7 @@ class SensorSuite:
             quad = world.uav_state
             pose = self.apriltag.measure(t, world.deck_truth(), world.camera_pose(quad))
             if pose is not None and world.localisation is not None:
-                pose = _through_estimate(pose, world, quad)
+                pose = _through_estimate(pose, world.localisation, quad)
             if pose is not None:
                 self.detections += 1
                 self._send(pose)
@@ -130,7 +131,7 @@ class SensorSuite:
         if name == "uvdar":
             pose = self.uvdar.measure(world.t, world.deck_truth(), world.camera_pose(quad))
             if pose is not None and world.localisation is not None:
-                pose = _through_estimate(pose, world, quad)
+                pose = _through_estimate(pose, world.localisation, quad)
             return pose
         sensor = self.gnss if name == "gnss" else self.imu
         return sensor.measure(world.t, world.deck_truth())
@@ -155,10 +156,12 @@ class SensorSuite:
         return max(0.0, reading.range * float(rotation[2, 2]) + mount_z - gear)
 
 
-def _through_estimate(pose: PoseMeasurement, world: ChaseWorld, quad: QuadrotorState):
+def _through_estimate(
+    pose: PoseMeasurement, localisation: LocalisationError, quad: QuadrotorState
+) -> PoseMeasurement:
     """A camera's marker pose as the UAV puts it into the world frame with its state estimate
     (:meth:`~curvitrack.sim.localisation.LocalisationError.seen`)."""
-    position, heading = world.localisation.seen(
+    position, heading = localisation.seen(
         (pose.x, pose.y, pose.z), pose.heading, quad.position
     )
     x, y, z = position.tolist()

@@ -455,12 +455,12 @@ def simulate_sensors(
         sensor = classes[name](getattr(config, name), rngs[name])
         times = sampler.sample_times(sensor.config.rate)
         if isinstance(sensor, PoseSensor):
-            logs[name] = sensor.measure_many(times, sampler.deck(times), sampler.camera(times))
+            log = sensor.measure_many(times, sampler.deck(times), sampler.camera(times))
             if localisation is not None and localisation.active:
-                log = logs[name]
                 span = (float(truth.t[0]), float(truth.t[-1]))
                 camera_at = sampler.camera(log.t).position
-                logs[name] = localise_pose_log(log, camera_at, localisation, seed, span)
+                log = localise_pose_log(log, camera_at, localisation, seed, span)
+            logs[name] = log
         else:
             logs[name] = sensor.measure_many(times, sampler.deck(times))
     return logs

@@ -28,6 +28,7 @@ every number with its source.
 from __future__ import annotations
 
 import math
+from typing import TypedDict
 
 from pydantic import Field
 
@@ -136,7 +137,33 @@ def steady_speed(force: float, linear: float, quadratic: float) -> float:
     return (-linear + math.sqrt(linear * linear + 4.0 * quadratic * force)) / (2.0 * quadratic)
 
 
-_VRX_WAMV_HULL = dict(
+class _HullFields(TypedDict):
+    """The VesselParams fields of VRX's WAM-V hull and thrusters (shared by the WAM-V presets)."""
+
+    mass: float
+    izz: float
+    added_mass_surge: float
+    added_mass_sway: float
+    added_mass_yaw: float
+    thruster_lateral_offset: float
+    hull_length: float
+    max_forward_thrust: float
+    max_reverse_thrust: float
+    thruster_time_constant: float
+
+
+class _DampingFields(TypedDict):
+    """The VesselParams damping fields (VRX's two sets)."""
+
+    surge_linear: float
+    surge_quadratic: float
+    sway_linear: float
+    sway_quadratic: float
+    yaw_linear: float
+    yaw_quadratic: float
+
+
+_VRX_WAMV_HULL = _HullFields(
     mass=180.0,  # VRX wamv_base.urdf.xacro
     izz=446.0,  # VRX wamv_base.urdf.xacro
     added_mass_surge=0.0,  # VRX sets xDotU = yDotV = nDotR = 0
@@ -148,7 +175,7 @@ _VRX_WAMV_HULL = dict(
     max_reverse_thrust=100.0,  # VRX: maxForceRev
     thruster_time_constant=0.0,  # VRX thrust plugin applies the command without lag
 )
-_VRX_NEW_DAMPING = dict(
+_VRX_NEW_DAMPING = _DampingFields(
     surge_linear=100.0,
     surge_quadratic=150.0,
     sway_linear=100.0,
@@ -156,7 +183,7 @@ _VRX_NEW_DAMPING = dict(
     yaw_linear=800.0,
     yaw_quadratic=800.0,
 )
-_VRX_GAZEBO11_DAMPING = dict(
+_VRX_GAZEBO11_DAMPING = _DampingFields(
     surge_linear=51.3,
     surge_quadratic=72.4,
     sway_linear=40.0,
@@ -282,7 +309,7 @@ VESSEL_PRESETS: dict[str, VesselParams] = {
     # the differential thrust of turns; a 2 m x 2 m deck fits the 2.4 m beam.
     "fast": VesselParams(
         name="fast",
-        **{**_VRX_WAMV_HULL, "max_forward_thrust": 2700.0, "max_reverse_thrust": 1080.0},
+        **(_VRX_WAMV_HULL | {"max_forward_thrust": 2700.0, "max_reverse_thrust": 1080.0}),
         **_VRX_NEW_DAMPING,
     ),
     "dinghy": VesselParams(

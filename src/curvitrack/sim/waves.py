@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Generic, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -116,20 +117,25 @@ def pierson_moskowitz(omega: ArrayLike, omega_peak: float, alpha: float, gravity
     return alpha * gravity**2 / w**5 * np.exp(-1.25 * (omega_peak / w) ** 4)
 
 
+#: a deck motion's value type: arrays over time, or floats at one time
+V = TypeVar("V", NDArray[np.float64], float)
+
+
 @dataclass(frozen=True)
-class DeckMotion:
-    """Wave-induced deck motion at the deck centre: arrays over time, or floats at one time
-    (:meth:`VesselSimulator.deck <curvitrack.sim.world.VesselSimulator.deck>`).
+class DeckMotion(Generic[V]):
+    """Wave-induced deck motion at the deck centre: arrays over time (``DeckMotion[NDArray]``),
+    or floats at one time (``DeckMotion[float]``,
+    :meth:`VesselSimulator.deck <curvitrack.sim.world.VesselSimulator.deck>`).
 
     Attributes:
         z: heave about the mean water level [m]; vz: its rate [m/s] (world frame, up).
         roll, pitch: deck attitude [rad] (body x forward, y left; pitch positive nose down).
     """
 
-    z: NDArray[np.float64] | float
-    vz: NDArray[np.float64] | float
-    roll: NDArray[np.float64] | float
-    pitch: NDArray[np.float64] | float
+    z: V
+    vz: V
+    roll: V
+    pitch: V
 
 
 class WaveField:
@@ -170,7 +176,7 @@ class WaveField:
         heading: ArrayLike,
         vx: ArrayLike = 0.0,
         vy: ArrayLike = 0.0,
-    ) -> DeckMotion:
+    ) -> DeckMotion[NDArray[np.float64]]:
         """Deck heave, heave rate, roll and pitch along a hull track (vectorised over time).
 
         Args:

@@ -192,7 +192,7 @@ class VesselSimulator(VesselKinematics):
         """Cross-track error at the last autopilot update [m], positive left of the path."""
         return self.guidance.cross_track
 
-    def deck(self) -> DeckMotion:
+    def deck(self) -> DeckMotion[float]:
         """The deck's wave motion at the current time and place (zeros on flat water)."""
         if self.waves is None:
             return DeckMotion(0.0, 0.0, 0.0, 0.0)
