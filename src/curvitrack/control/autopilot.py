@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -114,7 +115,9 @@ class Autopilot:
     def __init__(self, config: AutopilotConfig) -> None:
         self.config = config
         self.mpc = LandingMPC(config.mpc)
-        self._tau = config.mpc.dt_p * np.arange(1, config.mpc.prediction_horizon + 1)
+        self._tau = config.mpc.dt_p * np.arange(
+            1, config.mpc.prediction_horizon + 1, dtype=np.float64
+        )
         #: the MPC command's time ahead [s]; a failure's brake command is taken as far ahead
         self._lookahead = config.mpc.dt_p * config.mpc.command_lookahead_steps
         self.reset()
@@ -222,32 +225,32 @@ class Autopilot:
 
     def _check_measurement(self, t: float, measurement: object) -> AutopilotMeasurement:
         kind = type(measurement)
-        if kind is RangefinderMeasurement:
-            pass
-        elif kind not in _DECK_TYPES:
+        if kind is not RangefinderMeasurement and kind not in _DECK_TYPES:
             raise InputError(
                 f"unknown measurement type {kind.__name__}; the autopilot takes "
                 f"{', '.join(k.__name__ for k in (*_DECK_TYPES, RangefinderMeasurement))}"
             )
-        elif measurement.sensor not in self.config.sensors:
-            raise InputError(
-                f"sensor {measurement.sensor!r} is not configured; configured: "
-                f"{', '.join(self.config.sensors)}"
-            )
-        elif SENSOR_TYPES[measurement.sensor] is not kind:
-            raise InputError(
-                f"sensor {measurement.sensor!r} must deliver "
-                f"{SENSOR_TYPES[measurement.sensor].__name__}, got {kind.__name__}"
-            )
-        arrived = arrival_time(measurement)
+        checked = cast(AutopilotMeasurement, measurement)  # exactly one of those (just checked)
+        if kind is not RangefinderMeasurement:
+            if checked.sensor not in self.config.sensors:
+                raise InputError(
+                    f"sensor {checked.sensor!r} is not configured; configured: "
+                    f"{', '.join(self.config.sensors)}"
+                )
+            if SENSOR_TYPES[checked.sensor] is not kind:
+                raise InputError(
+                    f"sensor {checked.sensor!r} must deliver "
+                    f"{SENSOR_TYPES[checked.sensor].__name__}, got {kind.__name__}"
+                )
+        arrived = arrival_time(checked)
         if not arrived <= t + _TIME_EPS:  # also catches a NaN arrival time
             raise InputError(
                 f"{kind.__name__} arriving at {arrived} s is after the tick time {t} s"
             )
-        return measurement
+        return checked
 
     def _take(self, t: float, measurement: AutopilotMeasurement) -> None:
-        if type(measurement) is RangefinderMeasurement:
+        if isinstance(measurement, RangefinderMeasurement):  # exact types (_check_measurement)
             if math.isfinite(measurement.height) and measurement.height >= 0.0:
                 self._range = measurement
             else:

@@ -300,7 +300,7 @@ class LandingMission:
             )
         if int(self.horizon_steps) != self.horizon_steps or self.horizon_steps < 2:
             raise InputError(f"horizon_steps must be an integer >= 2, got {self.horizon_steps}")
-        self._tau = self.horizon_dt * np.arange(1, self.horizon_steps + 1)
+        self._tau = self.horizon_dt * np.arange(1, self.horizon_steps + 1, dtype=np.float64)
         self._landing_requested = False
         self._scheduled: float | None = None
         self._t_prev: float | None = None
@@ -365,7 +365,9 @@ class LandingMission:
     ) -> MissionOutput:
         """:meth:`update` with the fields of :class:`MissionInputs` as arguments."""
         return self.update(
-            MissionInputs(t, uav_state, forecast, marker_seen_at, rangefinder_height)
+            MissionInputs(
+                t, np.asarray(uav_state, dtype=float), forecast, marker_seen_at, rangefinder_height
+            )
         )
 
     def update(self, inputs: MissionInputs) -> MissionOutput:

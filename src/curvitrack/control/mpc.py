@@ -174,7 +174,8 @@ class LandingMPC:
         self._residual = np.empty((N_AXES, mp * AXIS_ORDER))
         self._forced = np.empty((N_AXES, mp * AXIS_ORDER))
         self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
-        self._tau = cfg.dt_p * np.arange(1, mp + 1)  # the reference rows' times ahead [s]
+        # the reference rows' times ahead [s] (float steps: the same values, typed float64)
+        self._tau = cfg.dt_p * np.arange(1, mp + 1, dtype=np.float64)
         # |x_m| and |u_k| bounds of every predicted state (Mp, 12) and input (Mc, 4), for
         # _violation (full arrays: cheaper than broadcasting rows).
         state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1).ravel()
@@ -516,19 +517,22 @@ class LandingMPC:
         inputs = np.empty((mc, N_INPUTS))
         status = OPTIMAL
         for group in self._groups:
+            hard, soft, stacked = group.hard, group.soft, group.hessian
+            if hard is None or soft is None or stacked is None:
+                raise RuntimeError(f"{group.name}: reset() sets the QP backends up")
             hessian = None
             if z_changed and group.z_block is not None:
-                hessian = group.hessian
+                hessian = stacked
                 hessian[group.z_block, group.z_block] = self._z_hessian
             qp_start = time.perf_counter()
-            group.hard.update(group.linear, group.lower, group.upper, hessian)
-            solution = group.hard.solve()
+            hard.update(group.linear, group.lower, group.upper, hessian)
+            solution = hard.solve()
             self._qp_time_s += time.perf_counter() - qp_start
             if solution.infeasible:
-                soft = self._soft_problem(group, frees, linear)
+                relaxed = self._soft_problem(group, frees, linear)
                 qp_start = time.perf_counter()
-                group.soft.update(soft.f, soft.lower, soft.upper, soft.H)
-                solution = group.soft.solve()
+                soft.update(relaxed.f, relaxed.lower, relaxed.upper, relaxed.H)
+                solution = soft.solve()
                 self._qp_time_s += time.perf_counter() - qp_start
                 status = RELAXED
             if solution.status != OPTIMAL:
@@ -610,7 +614,7 @@ class LandingMPC:
         reference[:, _HEADING] = unwrap_headings(float(state[_HEADING]), reference[:, _HEADING])
         if (deck_z is None) != (deck_vz is None):
             raise InputError("deck_z and deck_vz must be given together (both switch J2 on)")
-        if deck_z is None:
+        if deck_z is None or deck_vz is None:  # both or neither (just checked)
             return state, reference, None
         deck = (_finite("deck_z", deck_z, (self._mp,)), _finite("deck_vz", deck_vz, (self._mp,)))
         return state, reference, deck
