@@ -73,9 +73,10 @@ def load_config(model: type[ConfigT], path: str | Path) -> ConfigT:
 
 
 def require_finite(
-    name: str, value: float, *, positive: bool = False, non_negative: bool = False
+    name: str, value: float | str, *, positive: bool = False, non_negative: bool = False
 ) -> float:
-    """Check one number given outside a config (e.g. a CLI option); return it as a float."""
+    """Check one number (or its text) given outside a config (e.g. a CLI option); return it as a
+    float."""
     try:
         number = float(value)
     except (TypeError, ValueError):

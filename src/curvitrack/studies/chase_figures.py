@@ -4,11 +4,15 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.ticker import FormatStrFormatter
 
 from curvitrack.plotting import new_figure, save_figure
+
+if TYPE_CHECKING:
+    from curvitrack.studies.chase_study import ChaseStudyResult
 
 #: histogram bin width of the horizontal UAV-deck distance [m] and the smallest axis range [m]
 #: (the axis reaches the 99th percentile; larger values count in the last bin).
@@ -88,7 +92,9 @@ def write_example_figure(path: str | Path, result) -> Path:
     return save_figure(fig, path)
 
 
-def write_speed_figure(path: str | Path, studies: list[tuple[float, object]]) -> Path:
+def write_speed_figure(
+    path: str | Path, studies: list[tuple[float, ChaseStudyResult]]
+) -> Path:
     """Chase studies at several vessel speeds [m/s]: median turn distance (bars: quartiles) and
     landing success (bars: 95 % Wilson interval) of each method against the speed."""
     fig, (tracking, landing) = new_figure(2, width=5.2, height=4.2)

@@ -50,11 +50,11 @@ from curvitrack.studies.statistics import share_within, wilson_interval
 from curvitrack.studies.store import open_store
 
 #: the paper's numbers (VRX + MRS simulation, "Chasing and Landing Results").
-PAPER = {
+PAPER: dict[str, dict[str, float]] = {
     "curvitrack": {"median_turn_distance_m": 0.67, "within_1_0": 0.80, "success": 25},
     "lkf12": {"median_turn_distance_m": 0.97, "success": 18},
-    "attempts": 50,
 }
+PAPER_ATTEMPTS = 50  # the paper's attempts per method
 OUTCOMES = ("success", "aborted", "crashed", "missed", "unfinished")
 METHODS = ("curvitrack", "lkf12")
 
@@ -226,7 +226,12 @@ def record(result: ChaseResult, index: int, landing_time: float, threshold: floa
     outcome = classify(result)
     started = result.attempts[0].start if result.attempts else None
     contact = result.contact
-    time_to_land = contact.t - started if outcome == "success" else None
+    # a success has a contact and exactly one attempt (classify)
+    time_to_land = (
+        contact.t - started
+        if outcome == "success" and contact is not None and started is not None
+        else None
+    )
     return AttemptRecord(
         method=result.predictor,
         index=index,
@@ -423,7 +428,7 @@ def run_chase_study(
     return ChaseStudyResult(config, records, summaries, examples, time.perf_counter() - start)
 
 
-def _fmt(value: float, digits: int = 2) -> str:
+def _fmt(value: float | None, digits: int = 2) -> str:
     return "-" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
 
 
@@ -456,7 +461,7 @@ def table_markdown(result: ChaseStudyResult) -> str:
         paper_d = paper.get("median_turn_distance_m")
         paper_w = paper.get("within_1_0")
         paper_s = paper.get("success")
-        paper_rate = f"{paper_s}/{PAPER['attempts']}" if paper_s else "-"
+        paper_rate = f"{paper_s}/{PAPER_ATTEMPTS}" if paper_s else "-"
         lines.append(
             f"| {method} | {_fmt(s.median_turn_distance)} ({_fmt(paper_d)}) "
             f"| {_fmt(100 * s.within_0_5, 0)} % "
@@ -468,7 +473,7 @@ def table_markdown(result: ChaseStudyResult) -> str:
     return "\n".join(lines)
 
 
-def write_outputs(out_dir, result: ChaseStudyResult) -> dict[str, object]:
+def write_outputs(out_dir: str | Path, result: ChaseStudyResult) -> dict[str, Path]:
     """Write ``table.md``, ``attempts.csv``, ``results.json`` and the two figures to ``out_dir``."""
     import json
     from pathlib import Path
@@ -477,7 +482,7 @@ def write_outputs(out_dir, result: ChaseStudyResult) -> dict[str, object]:
     from curvitrack.studies.chase_figures import write_example_figure, write_histogram
 
     out = Path(out_dir)
-    written: dict[str, object] = {}
+    written: dict[str, Path] = {}
     written["table"] = write_text(out / "table.md", table_markdown(result) + "\n")
     written["attempts"] = write_attempts_csv(out / "attempts.csv", result)
     payload = {"config": result.config.model_dump(mode="json"), **result.as_json()}

@@ -20,6 +20,7 @@ from curvitrack.configbase import require_finite
 from curvitrack.errors import InputError
 from curvitrack.io.poselog import PoseLog
 from curvitrack.prediction.base import Predictor
+from curvitrack.prediction.curvitrack_lkf import CurviTrack
 from curvitrack.prediction.measurements import Measurement, PoseMeasurement
 
 
@@ -78,7 +79,7 @@ def run_predictions(
     """
     h = np.asarray(horizons, dtype=float)
     times, poses, stds, calibrations = [], [], [], []
-    calibrated = hasattr(predictor, "calibration")
+    # CurviTrack is the one predictor with a calibration to record
     next_issue = -math.inf
     for measurement in stream:
         predictor.update(measurement)
@@ -94,7 +95,7 @@ def run_predictions(
         times.append(measurement.t)
         poses.append(prediction.pose)
         stds.append(prediction.std_xy())
-        if calibrated:
+        if isinstance(predictor, CurviTrack):
             calibrations.append(predictor.calibration)
         next_issue = measurement.t + every_s
     if not times:

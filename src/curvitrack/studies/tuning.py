@@ -94,7 +94,7 @@ def tune_method(
     check_method(method)
     if budget < 1:
         raise InputError(f"budget must be >= 1 evaluation, got {budget}")
-    defaults = METHODS[method][1]().model_dump()
+    defaults = METHODS[method][1].model_validate({}).model_dump()
     start = {name: float(defaults[name]) for name in TUNABLE[method]}
     best, cost, evaluations, history = coordinate_search(
         lambda p: objective(method, cases, settings, p), start, budget=budget
