@@ -10,11 +10,11 @@ before the warm-up ends or whose target time lies beyond the truth are left out.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from curvitrack.configbase import require_finite
 from curvitrack.errors import InputError
@@ -66,8 +66,8 @@ def parse_horizons(text: str | Sequence[float]) -> NDArray[np.float64]:
 
 def run_predictions(
     predictor: Predictor,
-    stream: Sequence[Measurement],
-    horizons: Sequence[float],
+    stream: Iterable[Measurement],
+    horizons: ArrayLike,
     *,
     issue_sensor: str = "apriltag",
     every_s: float = 0.0,
@@ -133,9 +133,9 @@ def error_stats(errors: NDArray[np.float64]) -> ErrorStats:
 
 def evaluate(
     predictor: Predictor,
-    stream: Sequence[Measurement],
+    stream: Iterable[Measurement],
     truth: PoseLog,
-    horizons: Sequence[float],
+    horizons: ArrayLike,
     *,
     warmup_s: float,
     every_s: float = 0.0,
