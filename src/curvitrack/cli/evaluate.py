@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
@@ -17,6 +17,10 @@ from curvitrack.cli.predictor_options import (
 )
 from curvitrack.configbase import require_finite
 from curvitrack.errors import InputError
+
+if TYPE_CHECKING:  # the command line imports numpy only when it runs
+    import numpy as np
+    from numpy.typing import NDArray
 
 
 def format_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
@@ -35,7 +39,7 @@ def format_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
 
 
 def unscored_reason(
-    log_t: Sequence[float], truth_t: Sequence[float], warmup: float, horizon: float
+    log_t: NDArray[np.float64], truth_t: NDArray[np.float64], warmup: float, horizon: float
 ) -> str:
     """Why no prediction of a log could be scored at ``horizon`` against a truth, in words."""
     if truth_t[-1] < log_t[0] + horizon or truth_t[0] > log_t[-1]:

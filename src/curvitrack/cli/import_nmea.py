@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Literal
 
 import click
 
@@ -99,7 +100,7 @@ def convert_all(
         raise InputError(f"{len(failures)} of {len(files)} inputs failed; first: {failures[0]}")
 
 
-def _parse_offset(text: str) -> float | str | None:
+def _parse_offset(text: str) -> float | Literal["auto"] | None:
     if text.lower() == "none":
         return None
     if text.lower() == "auto":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 import numpy as np
@@ -16,6 +17,10 @@ from curvitrack.cli.predictor_options import (
 )
 from curvitrack.errors import InputError
 
+if TYPE_CHECKING:
+    from curvitrack.io.poselog import PoseLog
+    from curvitrack.io.sensor_logs import SensorLog
+
 
 def measurement_stream(log_path: Path, method: str, sensors_dir: Path | None):
     """The pose log as AprilTag poses plus, with a sensor folder, the method's other sensors."""
@@ -24,7 +29,8 @@ def measurement_stream(log_path: Path, method: str, sensors_dir: Path | None):
     from curvitrack.prediction.registry import method_config
     from curvitrack.prediction.streams import merge_by_arrival
 
-    logs = {"apriltag": read_pose_log(log_path)}
+    poses = read_pose_log(log_path)
+    logs: dict[str, PoseLog | SensorLog] = {"apriltag": poses}
     wanted = list(method_config(method).sensors)
     if sensors_dir is None:
         sensors = ["apriltag"]
@@ -34,7 +40,7 @@ def measurement_stream(log_path: Path, method: str, sensors_dir: Path | None):
         sensors = ["apriltag", *(name for name in wanted if name in folder and name != "apriltag")]
         logs.update(folder)
     sensors = [name for name in sensors if name in wanted or name == "apriltag"]
-    return logs["apriltag"], merge_by_arrival(logs, sensors), tuple(sensors)
+    return poses, merge_by_arrival(logs, sensors), tuple(sensors)
 
 
 @click.command()

@@ -4,11 +4,21 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TypedDict
 
 import click
 
 from curvitrack.cli.conditions_option import conditions_option
 from curvitrack.cli.study_options import config_file_option, engine_options
+
+
+class _EngineOptions(TypedDict):
+    """The engine options, passed on to the study runners as they are."""
+
+    workers: int | None
+    scheduler: str | None
+    restart: bool
+
 
 _DEFAULT = click.core.ParameterSource.DEFAULT
 
@@ -146,7 +156,7 @@ def chase(
     config = build_config(
         ChaseStudyConfig, merge_values(merge_values(defaults, from_file), given), source=source
     )
-    engine = {"workers": workers, "scheduler": scheduler, "restart": restart}
+    engine = _EngineOptions(workers=workers, scheduler=scheduler, restart=restart)
     if speeds is not None:
         _sweep(config, speeds, out, engine, progress=not no_progress, as_json=as_json)
         return
@@ -161,7 +171,9 @@ def chase(
         click.echo(f"{name:>10}: {path}")
 
 
-def _sweep(config, speeds, out: Path, engine: dict, *, progress: bool, as_json: bool) -> None:
+def _sweep(
+    config, speeds, out: Path, engine: _EngineOptions, *, progress: bool, as_json: bool
+) -> None:
     from curvitrack.studies.chase_sweep import (
         run_speed_sweep,
         sweep_json,

@@ -79,7 +79,8 @@ def prediction(
                 f"--scenario: unknown real-world scenario {real_world!r}; valid: "
                 f"{', '.join(REAL_WORLD_SCENARIOS)}"
             )
-        if click.get_current_context().get_parameter_source("speed").name == "DEFAULT":
+        source = click.get_current_context().get_parameter_source("speed")
+        if source is click.core.ParameterSource.DEFAULT:
             speed = REAL_WORLD_SCENARIOS[real_world][0]
     check_output_folder(out)
     settings = build_config(
