@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from typing import TypedDict
 
 import click
 import numpy as np
@@ -69,7 +70,24 @@ def _uav_state(config: AutopilotBenchConfig, t: float):
     return state
 
 
-def run(config: AutopilotBenchConfig, ticks: int) -> dict[str, object]:
+class TickStats(TypedDict):
+    """Median and 99th percentile of the tick time [ms]."""
+
+    tick_median_ms: float
+    tick_p99_ms: float
+
+
+class AutopilotBenchResult(TickStats):
+    """``bench autopilot``'s result: every tick, and the ticks with / without a detection."""
+
+    with_detection: TickStats
+    without_detection: TickStats
+    ticks: int
+    modes: list[str]
+    heave_modes: int
+
+
+def run(config: AutopilotBenchConfig, ticks: int) -> AutopilotBenchResult:
     """Time ``ticks`` ticks after the warm-up; medians and 99th percentiles [ms]."""
     from curvitrack.control.autopilot import Autopilot
     from curvitrack.prediction.measurements import PoseMeasurement
@@ -95,7 +113,7 @@ def run(config: AutopilotBenchConfig, ticks: int) -> dict[str, object]:
             samples[detected].append(1e3 * elapsed)
             modes.add(command.mode.value)
 
-    def stats(values: list[float]) -> dict[str, float]:
+    def stats(values: list[float]) -> TickStats:
         return {
             "tick_median_ms": float(np.median(values)),
             "tick_p99_ms": float(np.percentile(values, 99)),

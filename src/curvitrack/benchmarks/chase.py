@@ -22,10 +22,14 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from curvitrack.benchmarks.timing import time_call
+
+if TYPE_CHECKING:
+    from curvitrack.sim.chase_log import ChaseResult
 
 TARGET_RTF = 20.0
 
@@ -150,7 +154,8 @@ def sim(
             click.echo(f"closed loop, {scenario} ({config_text}), {predictor}, {duration:g} s")
             _print_side_by_side(compared, baseline)
         return
-    results, cpu = [], []
+    results: list[ChaseResult] = []
+    cpu: list[float] = []
 
     def timed_run() -> None:
         start = time.process_time()

@@ -33,8 +33,10 @@ from numpy.typing import NDArray
 from pydantic import Field
 
 from curvitrack.configbase import Config
-from curvitrack.control import DeckForecast, LandingMPC, MPCConfig, track_deck
-from curvitrack.control.mpc import MPCResult
+from curvitrack.control.mission import DeckForecast
+from curvitrack.control.mission_references import track_deck
+from curvitrack.control.mpc import LandingMPC, MPCResult
+from curvitrack.control.mpc_config import MPCConfig
 from curvitrack.control.uav_model import N_STATES, POSITION
 
 
@@ -114,12 +116,15 @@ class _Problem:
 
 
 def _make_mpc(config: MPCBenchmarkConfig, solver: str, split: bool) -> LandingMPC:
+    # validated from names (a constraint set's, a solver's), as a user's config file is
     return LandingMPC(
-        MPCConfig(
-            constraints=config.constraints,
-            solver=solver,
-            split_axes=split,
-            solver_time_limit_s=config.solver_time_limit_s,
+        MPCConfig.model_validate(
+            {
+                "constraints": config.constraints,
+                "solver": solver,
+                "split_axes": split,
+                "solver_time_limit_s": config.solver_time_limit_s,
+            }
         )
     )
 
@@ -129,7 +134,7 @@ def _closed_loop(
 ) -> tuple[list[_Problem], list[MPCResult]]:
     """Fly the plant with ``mpc``; return every problem it solved and its results."""
     cfg = mpc.config
-    horizon = np.arange(1, cfg.prediction_horizon + 1) * cfg.dt_p
+    horizon = np.arange(1, cfg.prediction_horizon + 1, dtype=np.float64) * cfg.dt_p
     period_steps = round(config.control_period_s / cfg.dt_p)
     landing_start = round(config.steps * (1.0 - config.landing_fraction))
     start = deck_motion(config, np.array([0.0]))

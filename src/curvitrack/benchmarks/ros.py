@@ -89,6 +89,8 @@ def _measure(ticks, warmup: float, duration: float, core, node) -> dict[str, flo
             measured_from = json.loads(timing().message)
             with lock:
                 first_cmd = len(stamps)
+    if measured_from is None:
+        raise InputError(f"nothing measured: the replay ends before its warm-up of {warmup:g} s")
     time.sleep(0.1)
     samples = json.loads(timing().message)
     with lock:
