@@ -221,16 +221,16 @@ class AutopilotNode:
         t, start, arrivals = stamp_seconds(stamp), time.perf_counter(), []
         with self._lock:
             self.ticks += 1
-            arrival_ns = self._state_arrival_ns
+            arrival_ns, state = self._state_arrival_ns, self._state  # set together
             age_ns = math.inf if arrival_ns is None else stamp.to_nsec() - arrival_ns
             command, reason = None, None
-            if age_ns > self.odom_timeout_ns:  # whole nanoseconds: a replay decides alike
+            if age_ns > self.odom_timeout_ns or state is None:  # whole ns: a replay decides alike
                 reason = f"no odometry for {age_ns / NSEC_PER_SEC:.2f} s: zero velocity"
             else:
                 batch, self._pending = self._pending, []
                 arrivals, self._pending_wall = self._pending_wall, []
                 try:
-                    command = self.autopilot.tick(t, self._state, batch)
+                    command = self.autopilot.tick(t, state, batch)
                 except InputError as error:  # nothing applied; said on ~mode
                     self.dropped["tick refused"] += 1
                     reason = f"input refused ({error}): zero velocity"
@@ -241,7 +241,12 @@ class AutopilotNode:
         with self._lock:
             self.tick_times.append(done - start)
             self.latencies.extend(done - arrival for arrival in arrivals)
-        mode = reason if command is None else command.mode.value
+        if command is None:
+            if reason is None:
+                raise RuntimeError("a tick without a command must name its reason")
+            mode = reason
+        else:
+            mode = command.mode.value
         if command is not None and command.phase is not None:
             mode = f"{mode}:{command.phase.value}"
         if command is not None and command.events:  # e.g. "follow [abort: abort requested]"

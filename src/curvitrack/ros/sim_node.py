@@ -167,7 +167,8 @@ class SimNode:
                     self.pose_pub.publish(fill_pose(msg, self._stamp(m.t), self.frame_id, m))
             odometry = fill_odometry(self._types["odom"](), stamp, self.frame_id, world.uav_state)
             self.odom_pub.publish(odometry)
-            if not landing_requested and world.t >= c.landing_time:
+            landing_due = c.landing_time is not None and world.t >= c.landing_time
+            if not landing_requested and landing_due:
                 self.rospy.ServiceProxy(self.land_service, _trigger())()
                 landing_requested = True
             if self.real_time_factor is not None:
