@@ -240,16 +240,16 @@ class AutopilotNode:
         t, start, arrivals = stamp_seconds(stamp), time.perf_counter(), []
         self.slots.ticked(now_ns)
         self.ticks += 1
-        arrival_ns = self._state_arrival_ns
+        arrival_ns, state = self._state_arrival_ns, self._state  # set together
         age_ns = math.inf if arrival_ns is None else now_ns - arrival_ns
         command, reason = None, None
-        if age_ns > self.odom_timeout_ns:  # whole nanoseconds: a replay decides alike
+        if age_ns > self.odom_timeout_ns or state is None:  # whole ns: a replay decides alike
             reason = f"no odometry for {age_ns / NSEC_PER_SEC:.2f} s: zero velocity"
         else:
             batch, self._pending = self._pending, []
             arrivals, self._pending_wall = self._pending_wall, []
             try:
-                command = self.autopilot.tick(t, self._state, batch)
+                command = self.autopilot.tick(t, state, batch)
             except InputError as error:  # nothing applied; said on ~mode
                 self.dropped["tick refused"] += 1
                 reason = f"input refused ({error}): zero velocity"

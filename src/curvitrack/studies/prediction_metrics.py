@@ -10,16 +10,17 @@ before the warm-up ends or whose target time lies beyond the truth are left out.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from curvitrack.configbase import require_finite
 from curvitrack.errors import InputError
 from curvitrack.io.poselog import PoseLog
 from curvitrack.prediction.base import Predictor
+from curvitrack.prediction.curvitrack_lkf import CurviTrack
 from curvitrack.prediction.measurements import Measurement, PoseMeasurement
 
 
@@ -65,8 +66,8 @@ def parse_horizons(text: str | Sequence[float]) -> NDArray[np.float64]:
 
 def run_predictions(
     predictor: Predictor,
-    stream: Sequence[Measurement],
-    horizons: Sequence[float],
+    stream: Iterable[Measurement],
+    horizons: ArrayLike,
     *,
     issue_sensor: str = "apriltag",
     every_s: float = 0.0,
@@ -78,7 +79,7 @@ def run_predictions(
     """
     h = np.asarray(horizons, dtype=float)
     times, poses, stds, calibrations = [], [], [], []
-    calibrated = hasattr(predictor, "calibration")
+    # CurviTrack is the one predictor with a calibration to record
     next_issue = -math.inf
     for measurement in stream:
         predictor.update(measurement)
@@ -94,7 +95,7 @@ def run_predictions(
         times.append(measurement.t)
         poses.append(prediction.pose)
         stds.append(prediction.std_xy())
-        if calibrated:
+        if isinstance(predictor, CurviTrack):
             calibrations.append(predictor.calibration)
         next_issue = measurement.t + every_s
     if not times:
@@ -132,9 +133,9 @@ def error_stats(errors: NDArray[np.float64]) -> ErrorStats:
 
 def evaluate(
     predictor: Predictor,
-    stream: Sequence[Measurement],
+    stream: Iterable[Measurement],
     truth: PoseLog,
-    horizons: Sequence[float],
+    horizons: ArrayLike,
     *,
     warmup_s: float,
     every_s: float = 0.0,
