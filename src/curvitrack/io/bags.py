@@ -232,9 +232,8 @@ class BagWriter:
 
         rotation = np.asarray(rotation, dtype=float)
         position = np.asarray(position, dtype=float)
-        quaternion, linear, angular = odometry_fields(
-            position, rotation, velocity_world, body_rates
-        )
+        velocity, rates = np.asarray(velocity_world, float), np.asarray(body_rates, float)
+        quaternion, linear, angular = odometry_fields(position, rotation, velocity, rates)
         self._odometry(topic, t, position, quaternion, (linear, angular), child_frame_id)
 
     def _odometry(

@@ -54,10 +54,9 @@ class FlightRecorder:
         if self.progress is not None and self.t:
             self.progress.update(world.t - self.t[-1])
         self.t.append(world.t)
-        self._deck.append(
-            (deck.x, deck.y, deck.z, deck.heading, deck.roll, deck.pitch, vx, vy,
-             world.deck.vz, deck.heading_rate)
-        )  # fmt: skip
+        row = (deck.x, deck.y, deck.z, deck.heading, deck.roll, deck.pitch, vx, vy, world.deck.vz,
+               deck.heading_rate)  # fmt: skip
+        self._deck.append(tuple(float(value) for value in row))
         q = world.uav_state
         self.uav.append(UavSample(q.position, q.rotation, q.velocity, q.body_rates))
         self.commands.append(command)
@@ -69,7 +68,7 @@ class FlightRecorder:
         d = np.asarray(self._deck, dtype=float).reshape(-1, 10)
         names = ("roll", "pitch", "vx", "vy", "vz", "heading_rate")
         extras = {name: d[:, 4 + k] for k, name in enumerate(names)}
-        return PoseLog(self.t, d[:, 0], d[:, 1], d[:, 2], d[:, 3], extras=extras)
+        return PoseLog(self._times(), d[:, 0], d[:, 1], d[:, 2], d[:, 3], extras=extras)
 
     def uav_log(self) -> PoseLog:
         """The UAV's true pose at the ticks: pose log (heading = ZYX yaw) plus roll, pitch and
@@ -79,7 +78,7 @@ class FlightRecorder:
         angles = np.asarray([euler_zyx_from_rotation(s.rotation) for s in self.uav]).reshape(-1, 3)
         extras = {"roll": angles[:, 0], "pitch": angles[:, 1]}
         extras |= {"vx": v[:, 0], "vy": v[:, 1], "vz": v[:, 2]}
-        return PoseLog(self.t, *p.T, angles[:, 2], extras=extras)
+        return PoseLog(self._times(), p[:, 0], p[:, 1], p[:, 2], angles[:, 2], extras=extras)
 
     def marker_log(self) -> PoseLog | None:
         """The AprilTag poses the Autopilot took, by capture time, with ``t_received`` (None:
@@ -87,8 +86,11 @@ class FlightRecorder:
         if not self.marker:
             return None
         rows = sorted(self.marker, key=lambda m: m.t)
-        columns = np.array([(m.t, m.x, m.y, m.z, m.heading, m.t_received) for m in rows])
-        return PoseLog(*columns[:, :5].T, extras={"t_received": columns[:, 5]})
+        c = np.array([(m.t, m.x, m.y, m.z, m.heading, m.t_received) for m in rows], dtype=float)
+        return PoseLog(c[:, 0], c[:, 1], c[:, 2], c[:, 3], c[:, 4], extras={"t_received": c[:, 5]})
+
+    def _times(self) -> NDArray[np.float64]:
+        return np.asarray(self.t, dtype=float)
 
     def commands_columns(self) -> dict[str, NDArray[np.float64]]:
         """The commands per tick: t [s], the world velocity vx, vy, vz [m/s] and heading_rate
