@@ -225,12 +225,7 @@ pose_values = st.one_of(
 @given(
     st.sampled_from([".bag", ".mcap"]),
     st.lists(  # (stamp step [s], x, y, z, heading): zero and negative steps repeat / go back
-        st.tuples(
-            st.sampled_from([0.0, -0.05, 0.033, 1.0]),
-            *[pose_values] * 3,
-            st.one_of(st.floats(-10.0, 10.0), st.just(math.nan)),  # NaN: a NaN quaternion
-        ),
-        max_size=8,
+        st.tuples(st.sampled_from([0.0, -0.05, 0.033, 1.0]), *[pose_values] * 4), max_size=8
     ),
     st.one_of(st.just(1.0), st.floats(0.0, 1.0)),  # where the file is cut (1: whole)
     st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(0, 255)), max_size=3),  # bytes set

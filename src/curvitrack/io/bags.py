@@ -163,8 +163,15 @@ class BagWriter:
         return self._types["std_msgs/msg/Header"](stamp=time, frame_id=frame)
 
     def _pose(self, x: float, y: float, z: float, roll: float, pitch: float, yaw: float) -> Any:
+        """A ``geometry_msgs/Pose``; a non-finite angle gives a NaN quaternion (an undefined
+        orientation, as a recorder stores it: the readers drop such a message)."""
         g = self._types
-        qx, qy, qz, qw = quaternion_from_euler_zyx(roll, pitch, yaw)
+        angles = (roll, pitch, yaw)
+        qx, qy, qz, qw = (
+            quaternion_from_euler_zyx(*angles)
+            if all(map(math.isfinite, angles))
+            else [math.nan] * 4
+        )
         return g["geometry_msgs/msg/Pose"](
             position=g["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=float(z)),
             orientation=g["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
