@@ -29,15 +29,31 @@ def angle_difference(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64] | float:
     return wrap_to_pi(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
 
 
-def unwrap_headings(start: float, headings: ArrayLike) -> NDArray[np.float64]:
+def _within_turn(values: NDArray[np.float64]) -> bool:
+    """Whether every value (non-empty) lies in [0, 2 pi)."""
+    return bool(np.minimum.reduce(values) >= 0.0 and np.maximum.reduce(values) < TWO_PI)
+
+
+def unwrap_headings(
+    start: float, headings: ArrayLike, out: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
     """Headings [rad] (N,) shifted by multiples of 2 pi into a continuous sequence whose first
     value lies within pi of ``start`` [rad] (each step the short way round): the one heading
-    unwrap of the project (MPC references, the mission's deck tracking)."""
+    unwrap of the project (MPC references, the mission's deck tracking). ``out`` (N,), which
+    may be ``headings`` itself, takes the result instead of a new array."""
     headings = np.asarray(headings, dtype=float)
     steps = np.empty_like(headings)
     np.subtract(headings[:1], start, out=steps[:1])
     np.subtract(headings[1:], headings[:-1], out=steps[1:])
-    return start + wrap_to_pi(steps).cumsum()
+    # wrap_to_pi(steps) in place, then the running sum. The mod leaves every value in
+    # [0, 2 pi) exactly as it is, so it is skipped when all of them are (the usual case: it is
+    # the most expensive step).
+    steps += math.pi
+    if not (steps.size and _within_turn(steps)):
+        np.mod(steps, TWO_PI, out=steps)
+    steps -= math.pi
+    np.cumsum(steps, out=steps)
+    return np.add(start, steps, out=out)
 
 
 def heading_from_nautical_deg(course_deg: ArrayLike) -> NDArray[np.float64] | float:

@@ -84,6 +84,7 @@ class _AxisGroup:
     soft_stack: BlockDiagonal
     hard_rows: NDArray[np.float64]
     soft_rows: NDArray[np.float64]
+    inputs: NDArray[np.float64]  # the group's jerks (axes, Mc) in LandingMPC's plan (a view)
     hessian: NDArray[np.float64] | None = None
     hard: QPBackend | None = None
     soft: QPBackend | None = None
@@ -170,16 +171,9 @@ class LandingMPC:
         self._gamma_p = np.ascontiguousarray(prediction.gamma[:, 0, :])
         self._gamma_v = np.ascontiguousarray(prediction.gamma[:, 1, :])
         self._index_maps()
-        self._frees = np.empty((N_AXES, mp * AXIS_ORDER))  # per-solve buffers, per-axis layout
-        self._residual = np.empty((N_AXES, mp * AXIS_ORDER))
-        self._forced = np.empty((N_AXES, mp * AXIS_ORDER))
         self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
         self._tau = cfg.dt_p * np.arange(1, mp + 1)  # the reference rows' times ahead [s]
-        # |x_m| and |u_k| bounds of every predicted state (Mp, 12) and input (Mc, 4), for
-        # _violation (full arrays: cheaper than broadcasting rows).
-        state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1).ravel()
-        self._state_limits = np.tile(state_limits, (mp, 1))
-        self._input_limits = np.tile(self._jerk, (mc, 1))
+        self._buffers()
         self._cost(prediction)
         self._qp_time_s = 0.0  # time inside the QP backends during the current solve [s]
         group_size, n_groups, jerks = self._hard_constraints(prediction)
@@ -195,6 +189,27 @@ class LandingMPC:
             for i in range(n_groups)
         ]
         self.reset()
+
+    def _buffers(self) -> None:
+        """Per-solve buffers (per-axis layout: (4, 3 Mp) in (step, order) order per axis), so
+        that ``solve`` allocates little."""
+        mp, mc, n_states = self._mp, self._mc, N_AXES * self._mp * AXIS_ORDER
+        self._frees = np.empty((N_AXES, mp * AXIS_ORDER))
+        self._residual = np.empty((N_AXES, mp * AXIS_ORDER))
+        self._reference_axes = np.empty((N_AXES, mp * AXIS_ORDER))  # the reference, unwrapped
+        self._reference_headings = self._reference_axes[AXES.index("heading"), 0::AXIS_ORDER]
+        self._free_va = np.empty((N_AXES, 2, mp))  # free speeds and accelerations
+        self._change_term = np.empty(N_AXES)  # 2 T u_prev
+        # The plan: the predicted states (4, 3 Mp) and then the jerks (Mc, 4), one buffer, and
+        # its |entry| bounds (position: none) for the violation.
+        self._plan = np.empty(n_states + mc * N_INPUTS)
+        self._plan_states = self._plan[:n_states].reshape(N_AXES, mp * AXIS_ORDER)
+        self._plan_inputs = self._plan[n_states:].reshape(mc, N_INPUTS)
+        self._plan_excess = np.empty_like(self._plan)
+        state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1)
+        self._plan_limits = np.concatenate(
+            (np.tile(state_limits, (1, mp)).ravel(), np.tile(self._jerk, mc))
+        )
 
     def _index_maps(self) -> None:
         """Index maps between the state layout (Mp, 12) and the per-axis layout (4, 3 Mp)."""
@@ -233,6 +248,7 @@ class LandingMPC:
             gradient_t = np.ascontiguousarray((2.0 * self._gamma.T * w).T)
             self._gradients.append((slice(axes[0], axes[-1] + 1), gradient_t))
         self._linear = np.empty((N_AXES, mc))
+        self._linear_first = self._linear[:, 0]  # f_0 of every axis (a view)
 
     def _hard_constraints(self, prediction: AxisPrediction) -> tuple[int, int, int]:
         """The hard QPs' rows and bounds; returns (axes per group, groups, jerks per group)."""
@@ -302,6 +318,7 @@ class LandingMPC:
             soft_stack=soft_stack,
             hard_rows=hard_stack.matrix([self._hard_rows] * k),
             soft_rows=soft_stack.matrix([self._soft_rows] * k),
+            inputs=self._plan_inputs.T[axes[0] : axes[-1] + 1],
         )
 
     # ----------------------------------------------------------------------------------------
@@ -363,22 +380,32 @@ class LandingMPC:
         """
         start = time.perf_counter()
         state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
+        self._take_reference(float(state[_HEADING]), reference)
         previous_input = self._previous_inputs[0].copy()
         # Free responses of all axes, (N_AXES, 3 Mp) in (step, order) order.
         frees = np.matmul(state.reshape(N_AXES, AXIS_ORDER), self._phi_t, out=self._frees)
         self._qp_time_s = 0.0
         try:
-            inputs, status = self._solve_axes(frees, reference, deck, previous_input)
+            solved, status = self._solve_axes(frees, deck, previous_input)
         except Exception as error:
-            inputs, status = None, f"{type(error).__name__}: {error}"
-        if inputs is None:
+            solved, status = False, f"{type(error).__name__}: {error}"
+        if solved:
+            # The plan's states: the forced responses of its jerks plus the free responses.
+            np.matmul(self._plan_inputs.T, self._gamma_t, out=self._plan_states)
+            self._plan_states += frees
+            violation = self._violation()
+            if not violation < math.inf:  # NaN or inf: a non-finite jerk
+                solved, status = False, "non-finite solver output"
+        if not solved:
             status = f"fallback: {status}"
             self.reset()
-            inputs, states = np.zeros((self._mc, N_INPUTS)), self._braking_states(state)
-        else:
-            states = self._predict(frees, inputs)
+            self._plan_braking(state)
+            violation = self._violation()
+        # New arrays in the result's layouts, (Mp, 12) and (Mc, 4).
+        states = self._plan_states.take(self._to_states).reshape(self._mp, N_STATES)
+        inputs = self._plan_inputs.copy()
+        if solved:
             self._previous_inputs = inputs.copy()
-        violation = self._violation(states, inputs)
         look = states[self.config.command_lookahead_steps - 1]
         return MPCResult(
             inputs=inputs,
@@ -388,7 +415,7 @@ class LandingMPC:
             status=status,
             solve_time_s=time.perf_counter() - start,
             qp_time_s=self._qp_time_s,
-            max_violation=violation,
+            max_violation=max(violation, 0.0),
             previous_input=previous_input,
         )
 
@@ -407,6 +434,8 @@ class LandingMPC:
         (4,) is u_{-1}, by default the one the next ``solve`` starts from.
         """
         state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
+        reference = reference.copy()
+        reference[:, _HEADING] = unwrap_headings(float(state[_HEADING]), reference[:, _HEADING])
         inputs = _finite("inputs", inputs, (self._mc, N_INPUTS))
         u_prev = (
             self._previous_inputs[0]
@@ -438,7 +467,9 @@ class LandingMPC:
     def _hard_bounds(self, frees: NDArray[np.float64]) -> None:
         """Fill the hard QPs' row bounds (all axes), ``-limit - free <= G U <= limit - free``,
         for the free responses (4, 3 Mp)."""
-        free_va = frees.take(self._va_entries)  # (axis, v | a, step)
+        free_va = np.take(
+            frees, self._va_entries, out=self._free_va, mode="clip"
+        )  # (axis, v | a, step)
         np.subtract(self._row_lower_limits, free_va, out=self._row_lower)
         np.subtract(self._row_limits, free_va, out=self._row_upper)
 
@@ -499,21 +530,21 @@ class LandingMPC:
     def _solve_axes(
         self,
         frees: NDArray[np.float64],
-        reference: NDArray[np.float64],
         deck: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
         previous_input: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64] | None, str]:
-        """Solve each axis group's QP: the hard one, and the soft one where the hard is
-        infeasible."""
+    ) -> tuple[bool, str]:
+        """Solve each axis group's QP for the reference in ``_reference_axes``: the hard one,
+        and the soft one where the hard is infeasible; the jerks go to the plan. Returns
+        (solved, status), the status naming the failure when not solved."""
         mc = self._mc
         residual, linear = self._residual, self._linear
-        np.subtract(frees, reference.take(self._to_axes).reshape(N_AXES, -1), out=residual)
+        np.subtract(frees, self._reference_axes, out=residual)
         for axes, gradient_t in self._gradients:
             np.matmul(residual[axes], gradient_t, out=linear[axes])
-        linear[:, 0] -= self._two_changes * previous_input
+        change = np.multiply(self._two_changes, previous_input, out=self._change_term)
+        np.subtract(self._linear_first, change, out=self._linear_first)
         self._hard_bounds(frees)
         z_changed = self._landing_terms(frees[_Z_AXIS], deck)
-        inputs = np.empty((mc, N_INPUTS))
         status = OPTIMAL
         for group in self._groups:
             hessian = None
@@ -532,12 +563,10 @@ class LandingMPC:
                 self._qp_time_s += time.perf_counter() - qp_start
                 status = RELAXED
             if solution.status != OPTIMAL:
-                return None, f"{solution.status} on {group.name}"
+                return False, f"{solution.status} on {group.name}"
             # Per axis Mc jerks, or Mc jerks and the two slacks.
-            inputs.T[group.block] = solution.x.reshape(len(group.axes), -1)[:, :mc]
-        if not _all_finite(inputs):
-            return None, "non-finite solver output"
-        return inputs, status
+            np.copyto(group.inputs, solution.x.reshape(len(group.axes), -1)[:, :mc])
+        return True, status
 
     def _landing_terms(
         self,
@@ -572,27 +601,27 @@ class LandingMPC:
         )
         return True
 
-    def _predict(
-        self, frees: NDArray[np.float64], inputs: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """Predicted states (Mp, 12) of the jerks ``inputs`` (Mc, 4) from the free responses."""
-        forced = np.matmul(inputs.T, self._gamma_t, out=self._forced)  # (4, 3 Mp)
-        forced += frees
-        return forced.take(self._to_states).reshape(self._mp, N_STATES)  # a new array
+    def _take_reference(self, heading: float, reference: NDArray[np.float64]) -> None:
+        """``reference`` (Mp, 12) into ``_reference_axes`` (per-axis layout), its headings
+        unwrapped to start within pi of the UAV's ``heading`` [rad]."""
+        np.take(reference, self._to_axes, out=self._reference_axes.reshape(-1), mode="clip")
+        unwrap_headings(heading, self._reference_headings, out=self._reference_headings)
 
-    def _violation(self, states: NDArray[np.float64], inputs: NDArray[np.float64]) -> float:
-        return max(
-            float((np.abs(states) - self._state_limits).max()),
-            float((np.abs(inputs) - self._input_limits).max()),
-            0.0,
-        )
+    def _violation(self) -> float:
+        """Largest excess of a predicted speed / acceleration or a jerk of the plan over its
+        bound (negative when all are within; NaN or inf for non-finite entries)."""
+        excess = np.abs(self._plan, out=self._plan_excess)
+        np.subtract(excess, self._plan_limits, out=excess)
+        return float(np.maximum.reduce(excess))
 
-    def _braking_states(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The fallback: the braking line (:func:`~curvitrack.control.mission_references.
+    def _plan_braking(self, state: NDArray[np.float64]) -> None:
+        """The fallback plan: the braking line (:func:`~curvitrack.control.mission_references.
         braking_line`, the project's one braking rule) from ``state`` at the horizontal
-        acceleration bound, height and heading held."""
+        acceleration bound, height and heading held, and zero jerks."""
         deceleration = float(self._acc[AXES.index("x")])
-        return braking_line(state, self._tau, deceleration, 0.0, float(state[POSITION[_Z_AXIS]]))
+        line = braking_line(state, self._tau, deceleration, 0.0, float(state[POSITION[_Z_AXIS]]))
+        np.take(line, self._to_axes, out=self._plan_states.reshape(-1), mode="clip")
+        self._plan_inputs.fill(0.0)
 
     def _validate(
         self,
@@ -605,9 +634,9 @@ class LandingMPC:
         NDArray[np.float64],
         tuple[NDArray[np.float64], NDArray[np.float64]] | None,
     ]:
+        """The arguments of ``solve`` and ``cost`` checked (the reference's headings as given)."""
         state = _finite("state", state, (N_STATES,))
-        reference = _finite("reference", reference, (self._mp, N_STATES)).copy()
-        reference[:, _HEADING] = unwrap_headings(float(state[_HEADING]), reference[:, _HEADING])
+        reference = _finite("reference", reference, (self._mp, N_STATES))
         if (deck_z is None) != (deck_vz is None):
             raise InputError("deck_z and deck_vz must be given together (both switch J2 on)")
         if deck_z is None:
