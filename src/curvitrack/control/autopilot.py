@@ -215,8 +215,8 @@ class Autopilot:
             raise InputError(f"uav_state must be a numeric array of shape ({N_STATES},)") from None
         if state.shape != (N_STATES,):
             raise InputError(f"uav_state must have shape ({N_STATES},), got {state.shape}")
-        bad = np.flatnonzero(~np.isfinite(state))
-        if bad.size:
+        if not np.isfinite(state).all():
+            bad = np.flatnonzero(~np.isfinite(state))
             raise InputError(f"uav_state is not finite at index {int(bad[0])}")
         return state
 

@@ -214,8 +214,8 @@ class MissionInputs:
         state = np.asarray(self.uav_state, dtype=float)
         if state.shape != (N_STATES,):
             raise InputError(f"uav_state must have shape ({N_STATES},), got {state.shape}")
-        bad = np.flatnonzero(~np.isfinite(state))
-        if bad.size:
+        if not np.isfinite(state).all():
+            bad = np.flatnonzero(~np.isfinite(state))
             raise InputError(f"uav_state is not finite at index {int(bad[0])}")
         object.__setattr__(self, "uav_state", state)
         seen = self.marker_seen_at

@@ -61,6 +61,8 @@ from curvitrack.geometry import unwrap_headings
 
 _Z_AXIS = AXES.index("z")
 _HEADING = POSITION[AXES.index("heading")]
+_VELOCITY_COMMAND = np.array(VELOCITY[:3])  # x, y, z velocity in the state
+_HEADING_RATE = int(VELOCITY[3])
 _N_SLACK = 2  # one slack for the speed bound, one for the acceleration bound, per axis
 #: Status when a solution exists only with relaxed (violated) velocity/acceleration bounds.
 RELAXED = "relaxed"
@@ -410,8 +412,8 @@ class LandingMPC:
         return MPCResult(
             inputs=inputs,
             states=states,
-            velocity_command=look[VELOCITY[:3]],  # a copy (index array)
-            heading_rate_command=float(look[VELOCITY[3]]),
+            velocity_command=look[_VELOCITY_COMMAND],  # a copy (index array)
+            heading_rate_command=float(look[_HEADING_RATE]),
             status=status,
             solve_time_s=time.perf_counter() - start,
             qp_time_s=self._qp_time_s,

@@ -72,6 +72,10 @@ class HeavePredictor:
         self._last_fit = -math.inf
         self.t: float | None = None
         self._recent: deque[tuple[float, float]] = deque()  # the nowcast's samples (t, z)
+        # What predict derives from the samples alone, computed once per sample: the held
+        # (mean, std) while no modes are identified, the nowcast's (level, rate) or None.
+        self._held: tuple[float, float] | None = None
+        self._line: tuple[float, float] | bool | None = False  # False: not computed yet
 
     def update(self, t: float, z: float) -> UpdateResult:
         """Take one deck height sample z [m] at time t [s] (strictly increasing)."""
@@ -79,6 +83,7 @@ class HeavePredictor:
             return self._reject(NON_FINITE)
         if self.t is not None and t <= self.t:
             return self._reject(NOT_INCREASING)
+        self._held, self._line = None, False
         c = self.config
         if self.t is not None and t - self.t > c.reinit_gap_s:
             self._times.clear()
@@ -182,10 +187,13 @@ class HeavePredictor:
             raise InputError(f"horizons must be finite and >= 0 s, got {h.tolist()}")
         t = self.t + h
         if self._theta is None:  # not enough data for the modes yet: hold the mean
-            _, values = self._window()
-            std = float(values.std()) if len(values) > 1 else self.config.measurement_std
+            if self._held is None:
+                _, values = self._window()
+                std = float(values.std()) if len(values) > 1 else self.config.measurement_std
+                self._held = (values.mean(), std)
+            mean, std = self._held
             n = len(h)
-            return HeavePrediction(t, np.full(n, values.mean()), np.zeros(n), np.full(n, std))
+            return HeavePrediction(t, np.full(n, mean), np.zeros(n), np.full(n, std))
         H = self._regressors(t)
         dH = np.zeros_like(H)
         dH[:, 1::2] = -H[:, 2::2] * self.frequencies
@@ -200,6 +208,19 @@ class HeavePredictor:
     def _nowcast(self, h: Array) -> tuple[Array, Array] | None:
         """The faded residual line (module docstring) and its rate at horizons ``h`` [s]; None
         when off or when the nowcast window holds too few samples to fit it."""
+        if self._line is False:
+            self._line = self._nowcast_line()
+        if self._line is None:
+            return None
+        level, rate = self._line
+        c = self.config
+        fade = np.exp(-h / c.nowcast_decay_s)
+        line = level + rate * h
+        return line * fade, (rate - line / c.nowcast_decay_s) * fade
+
+    def _nowcast_line(self) -> tuple[float, float] | None:
+        """The nowcast's level [m] and rate [m/s] at the latest sample; None when off or when
+        the nowcast window holds too few samples to fit it."""
         c = self.config
         order = c.nowcast_order
         if c.nowcast_window_s <= 0.0 or len(self._recent) < order + 2:
@@ -215,6 +236,4 @@ class HeavePredictor:
             coefficients[k] ** 3 / (coefficients[k] ** 2 + variances[k]) if k <= order else 0.0
             for k in (0, 1)
         )
-        fade = np.exp(-h / c.nowcast_decay_s)
-        line = level + rate * h
-        return line * fade, (rate - line / c.nowcast_decay_s) * fade
+        return level, rate

@@ -358,8 +358,8 @@ def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.f
     array = np.asarray(value, dtype=float)
     if array.shape != shape:
         raise InputError(f"{name} must have shape {shape}, got {array.shape}")
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
+    if not np.isfinite(array).all():
+        bad = np.flatnonzero(~np.isfinite(array))
         raise InputError(f"{name}[{bad[0]}] must be finite, got {array.ravel()[bad[0]]}")
     return array
 

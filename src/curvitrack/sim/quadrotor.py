@@ -136,6 +136,7 @@ class Quadrotor:
         self._drag = (c.drag_xy, c.drag_xy, c.drag_z)
         self._thrust_bounds = (c.min_motor_thrust, c.max_motor_thrust)
         self._motor_time_constant = c.motor_time_constant
+        self._blend_dt, self._blend = math.nan, math.nan  # the last dt and its motor blend
         hover = min(max(c.mass * c.gravity / 4.0, c.min_motor_thrust), c.max_motor_thrust)
         self.time = 0.0
         self._position = _finite_vector("position", position, 3)
@@ -206,14 +207,18 @@ class Quadrotor:
             raise InputError(f"dt must be positive and finite, got {dt}")
         if len(motor_commands) != 4:
             raise InputError(f"motor_commands must have 4 entries, got {len(motor_commands)}")
-        c1, c2, c3, c4 = (float(c) for c in motor_commands)
+        c1, c2, c3, c4 = motor_commands
+        c1, c2, c3, c4 = float(c1), float(c2), float(c3), float(c4)
         if not (
             math.isfinite(c1) and math.isfinite(c2) and math.isfinite(c3) and math.isfinite(c4)
         ):
             i = next(i for i, c in enumerate((c1, c2, c3, c4)) if not math.isfinite(c))
             raise InputError(f"motor_commands[{i}] must be finite, got {motor_commands[i]}")
         lo, hi = self._thrust_bounds
-        blend = 1.0 - math.exp(-dt / self._motor_time_constant)
+        if dt != self._blend_dt:  # the motors' first-order lag over dt (dt rarely changes)
+            self._blend_dt = dt
+            self._blend = 1.0 - math.exp(-dt / self._motor_time_constant)
+        blend = self._blend
         m1, m2, m3, m4 = self._motors
         f1 = m1 + blend * ((lo if c1 < lo else hi if c1 > hi else c1) - m1)
         f2 = m2 + blend * ((lo if c2 < lo else hi if c2 > hi else c2) - m2)
