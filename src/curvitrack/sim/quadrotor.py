@@ -197,6 +197,13 @@ class Quadrotor:
         return self._position, self._velocity, self._rotation, self._rates, thrust
 
     # -- dynamics -------------------------------------------------------------------------------
+    def _motor_blend(self, dt: float) -> float:
+        """The motors' first-order lag over ``dt`` [s], kept for the next step (dt rarely
+        changes)."""
+        self._blend_dt = dt
+        self._blend = 1.0 - math.exp(-dt / self._motor_time_constant)
+        return self._blend
+
     def step(self, dt: float, motor_commands: Sequence[float]) -> None:
         """Advance the plant by ``dt`` [s] with rotor thrust commands [N] (4,), clipped to limits.
 
@@ -215,10 +222,7 @@ class Quadrotor:
             i = next(i for i, c in enumerate((c1, c2, c3, c4)) if not math.isfinite(c))
             raise InputError(f"motor_commands[{i}] must be finite, got {motor_commands[i]}")
         lo, hi = self._thrust_bounds
-        if dt != self._blend_dt:  # the motors' first-order lag over dt (dt rarely changes)
-            self._blend_dt = dt
-            self._blend = 1.0 - math.exp(-dt / self._motor_time_constant)
-        blend = self._blend
+        blend = self._blend if dt == self._blend_dt else self._motor_blend(dt)
         m1, m2, m3, m4 = self._motors
         f1 = m1 + blend * ((lo if c1 < lo else hi if c1 > hi else c1) - m1)
         f2 = m2 + blend * ((lo if c2 < lo else hi if c2 > hi else c2) - m2)
