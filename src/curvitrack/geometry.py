@@ -52,7 +52,7 @@ def unwrap_headings(
     if not (steps.size and _within_turn(steps)):
         np.mod(steps, TWO_PI, out=steps)
     steps -= math.pi
-    np.cumsum(steps, out=steps)
+    steps.cumsum(out=steps)
     return np.add(start, steps, out=out)
 
 

@@ -469,9 +469,8 @@ class LandingMPC:
     def _hard_bounds(self, frees: NDArray[np.float64]) -> None:
         """Fill the hard QPs' row bounds (all axes), ``-limit - free <= G U <= limit - free``,
         for the free responses (4, 3 Mp)."""
-        free_va = np.take(
-            frees, self._va_entries, out=self._free_va, mode="clip"
-        )  # (axis, v | a, step)
+        # (axis, v | a, step); mode "clip" does not buffer ``out`` (the indices are valid)
+        free_va = frees.take(self._va_entries, out=self._free_va, mode="clip")
         np.subtract(self._row_lower_limits, free_va, out=self._row_lower)
         np.subtract(self._row_limits, free_va, out=self._row_upper)
 
@@ -606,7 +605,7 @@ class LandingMPC:
     def _take_reference(self, heading: float, reference: NDArray[np.float64]) -> None:
         """``reference`` (Mp, 12) into ``_reference_axes`` (per-axis layout), its headings
         unwrapped to start within pi of the UAV's ``heading`` [rad]."""
-        np.take(reference, self._to_axes, out=self._reference_axes.reshape(-1), mode="clip")
+        reference.take(self._to_axes, out=self._reference_axes.reshape(-1), mode="clip")
         unwrap_headings(heading, self._reference_headings, out=self._reference_headings)
 
     def _violation(self) -> float:
@@ -622,7 +621,7 @@ class LandingMPC:
         acceleration bound, height and heading held, and zero jerks."""
         deceleration = float(self._acc[AXES.index("x")])
         line = braking_line(state, self._tau, deceleration, 0.0, float(state[POSITION[_Z_AXIS]]))
-        np.take(line, self._to_axes, out=self._plan_states.reshape(-1), mode="clip")
+        line.take(self._to_axes, out=self._plan_states.reshape(-1), mode="clip")
         self._plan_inputs.fill(0.0)
 
     def _validate(

@@ -290,7 +290,7 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
         low = np.minimum(position.astype(int), n_steps - 1)
         frac = position - low
         at_low = world[low]
-        travelled = step * (np.cumsum(world)[low] + (frac - 1.0) * at_low)
+        travelled = step * (world.cumsum()[low] + (frac - 1.0) * at_low)
         speed = at_low + frac * (world[low + 1] - at_low)
         n = len(horizons)
         pose = np.empty((n, 4))
