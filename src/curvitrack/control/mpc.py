@@ -256,7 +256,9 @@ class LandingMPC:
         """The hard QPs' rows and bounds; returns (axes per group, groups, jerks per group)."""
         cfg, mp, mc = self.config, self._mp, self._mc
         # Hard QP: bounds on the jerks, then rows [G_v; G_a] U within +-limit - free response.
-        self._hard_rows = np.vstack((self._gamma_v, prediction.gamma[:, 2, :]))
+        # Column-major (qpmad's layout) and one array for every axis: the four per-axis backends
+        # then share one copy of it instead of making one each (less memory per solve to read).
+        self._hard_rows = np.asfortranarray(np.vstack((self._gamma_v, prediction.gamma[:, 2, :])))
         self._row_limits = np.stack(  # (axis, speed | acceleration, step)
             (np.repeat(self._speed[:, None], mp, 1), np.repeat(self._acc[:, None], mp, 1)), 1
         )
