@@ -75,7 +75,8 @@ class HeavePredictor:
         # What predict derives from the samples alone, computed once per sample: the held
         # (mean, std) while no modes are identified, the nowcast's (level, rate) or None.
         self._held: tuple[float, float] | None = None
-        self._line: tuple[float, float] | bool | None = False  # False: not computed yet
+        self._line: tuple[float, float] | None = None
+        self._line_fitted = False  # whether _line holds this sample's fit
 
     def update(self, t: float, z: float) -> UpdateResult:
         """Take one deck height sample z [m] at time t [s] (strictly increasing)."""
@@ -83,7 +84,7 @@ class HeavePredictor:
             return self._reject(NON_FINITE)
         if self.t is not None and t <= self.t:
             return self._reject(NOT_INCREASING)
-        self._held, self._line = None, False
+        self._held, self._line_fitted = None, False
         c = self.config
         if self.t is not None and t - self.t > c.reinit_gap_s:
             self._times.clear()
@@ -190,7 +191,7 @@ class HeavePredictor:
             if self._held is None:
                 _, values = self._window()
                 std = float(values.std()) if len(values) > 1 else self.config.measurement_std
-                self._held = (values.mean(), std)
+                self._held = (float(values.mean()), std)
             mean, std = self._held
             n = len(h)
             return HeavePrediction(t, np.full(n, mean), np.zeros(n), np.full(n, std))
@@ -208,8 +209,8 @@ class HeavePredictor:
     def _nowcast(self, h: Array) -> tuple[Array, Array] | None:
         """The faded residual line (module docstring) and its rate at horizons ``h`` [s]; None
         when off or when the nowcast window holds too few samples to fit it."""
-        if self._line is False:
-            self._line = self._nowcast_line()
+        if not self._line_fitted:
+            self._line, self._line_fitted = self._nowcast_line(), True
         if self._line is None:
             return None
         level, rate = self._line
