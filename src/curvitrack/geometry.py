@@ -29,11 +29,6 @@ def angle_difference(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64] | float:
     return wrap_to_pi(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
 
 
-def _within_turn(values: NDArray[np.float64]) -> bool:
-    """Whether every value (non-empty) lies in [0, 2 pi)."""
-    return bool(np.minimum.reduce(values) >= 0.0 and np.maximum.reduce(values) < TWO_PI)
-
-
 def unwrap_headings(
     start: float, headings: ArrayLike, out: NDArray[np.float64] | None = None
 ) -> NDArray[np.float64]:
@@ -45,14 +40,16 @@ def unwrap_headings(
     steps = np.empty_like(headings)
     np.subtract(headings[:1], start, out=steps[:1])
     np.subtract(headings[1:], headings[:-1], out=steps[1:])
-    # wrap_to_pi(steps) in place, then the running sum. The mod leaves every value in
-    # [0, 2 pi) exactly as it is, so it is skipped when all of them are (the usual case: it is
-    # the most expensive step).
+    # wrap_to_pi(steps) in place, then the running sum. The mod returns every value in
+    # [0, 2 pi) exactly, so it is skipped when all steps + pi are in it for sure: every |step|
+    # < 3 (sum of squares < 9; one BLAS call; NaN and inf fail it). The usual case, and the mod
+    # is the most expensive step.
+    small = steps @ steps < 9.0
     steps += math.pi
-    if not (steps.size and _within_turn(steps)):
+    if not small:
         np.mod(steps, TWO_PI, out=steps)
     steps -= math.pi
-    steps.cumsum(out=steps)
+    np.add.accumulate(steps, out=steps)  # cumsum without its Python overhead
     return np.add(start, steps, out=out)
 
 
