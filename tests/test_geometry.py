@@ -1,6 +1,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -53,3 +54,27 @@ def test_body_world_round_trip(h, u, v):
 def test_euler_round_trip(r, p, y):
     rr, pp, yy = euler_zyx_from_rotation(rotation_zyx(r, p, y))
     np.testing.assert_allclose([rr, pp, yy], [r, p, y], atol=1e-9)
+
+
+@pytest.mark.parametrize("scale", [1e-3, 0.5, 2.0, 4.0, 50.0])
+def test_unwrap_into_out_matches_the_wrap_formula_bit_for_bit(scale):
+    # steps of every size: below 3 rad the mod is skipped, above it runs; both must give the
+    # formula's values exactly (start + running sum of wrap_to_pi of the steps)
+    rng = np.random.default_rng(7)
+    headings = rng.normal(0.0, scale, 100).cumsum()
+    start = float(rng.normal(0.0, 3.0))
+    steps = np.diff(headings, prepend=start)
+    expected = start + wrap_to_pi(steps).cumsum()
+    assert np.array_equal(unwrap_headings(start, headings), expected)
+    out = headings.copy()
+    returned = unwrap_headings(start, out, out=out)  # in place
+    assert returned is out and np.array_equal(out, expected)
+    strided = np.zeros((100, 3))
+    strided[:, 1] = headings
+    unwrap_headings(start, strided[:, 1], out=strided[:, 1])
+    assert np.array_equal(strided[:, 1], expected)
+
+
+def test_unwrap_of_nothing_and_of_nan():
+    assert unwrap_headings(0.0, []).shape == (0,)
+    assert np.isnan(unwrap_headings(0.0, [math.nan, 1.0])).all()

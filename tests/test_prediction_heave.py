@@ -1,5 +1,6 @@
 """Heave predictor on a synthetic two-sine deck motion generated here."""
 
+import copy
 import math
 
 import numpy as np
@@ -138,3 +139,25 @@ def test_the_nowcast_follows_a_broadband_deck_that_the_modes_do_not_hold():
     # measured: 0.036 against 0.097 m/s at 0.05 s, 0.074 against 0.109 m/s at 0.25 s
     assert errors["nowcast"][0] < 0.5 * errors["modes"][0], errors
     assert errors["nowcast"][1] < errors["modes"][1], errors
+
+
+def test_what_predict_keeps_between_calls_follows_every_sample():
+    # predict keeps the held mean / std and the nowcast's line until the next sample: after each
+    # sample the prediction equals one computed from scratch (a copy that forgot them), before
+    # the modes are identified and after
+    rng = np.random.default_rng(9)
+    predictor = HeavePredictor()
+    horizons = np.linspace(0.0, 1.0, 11)
+    held_seen = modes_seen = False
+    for t in np.arange(0.0, 40.0, 1 / 30):
+        z, _ = deck(t)
+        predictor.update(float(t), float(z + rng.normal(0, 0.01)))
+        first, again = predictor.predict(horizons), predictor.predict(horizons + 0.02)
+        scratch = copy.deepcopy(predictor)
+        scratch._held, scratch._line_fitted = None, False
+        for kept, h in ((first, horizons), (again, horizons + 0.02)):
+            computed = scratch.predict(h)
+            assert np.array_equal(kept.z, computed.z) and np.array_equal(kept.vz, computed.vz)
+        held_seen |= predictor._theta is None
+        modes_seen |= predictor._theta is not None and predictor._line_fitted
+    assert held_seen and modes_seen
