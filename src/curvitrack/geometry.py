@@ -44,15 +44,28 @@ def angle_difference(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64] | float:
     return wrap_to_pi(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
 
 
-def unwrap_headings(start: float, headings: ArrayLike) -> NDArray[np.float64]:
+def unwrap_headings(
+    start: float, headings: ArrayLike, out: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
     """Headings [rad] (N,) shifted by multiples of 2 pi into a continuous sequence whose first
     value lies within pi of ``start`` [rad] (each step the short way round): the one heading
-    unwrap of the project (MPC references, the mission's deck tracking)."""
+    unwrap of the project (MPC references, the mission's deck tracking). ``out`` (N,), which
+    may be ``headings`` itself, takes the result instead of a new array."""
     headings = np.asarray(headings, dtype=float)
     steps = np.empty_like(headings)
     np.subtract(headings[:1], start, out=steps[:1])
     np.subtract(headings[1:], headings[:-1], out=steps[1:])
-    return start + wrap_to_pi(steps).cumsum()
+    # wrap_to_pi(steps) in place, then the running sum. The mod returns every value in
+    # [0, 2 pi) exactly, so it is skipped when all steps + pi are in it for sure: every |step|
+    # < 3 (sum of squares < 9; one BLAS call; NaN and inf fail it). The usual case, and the mod
+    # is the most expensive step.
+    small = steps @ steps < 9.0
+    steps += math.pi
+    if not small:
+        np.mod(steps, TWO_PI, out=steps)
+    steps -= math.pi
+    np.add.accumulate(steps, out=steps)  # cumsum without its Python overhead
+    return np.add(start, steps, out=out)
 
 
 @overload

@@ -72,6 +72,11 @@ class HeavePredictor:
         self._last_fit = -math.inf
         self.t: float | None = None
         self._recent: deque[tuple[float, float]] = deque()  # the nowcast's samples (t, z)
+        # What predict derives from the samples alone, computed once per sample: the held
+        # (mean, std) while no modes are identified, the nowcast's (level, rate) or None.
+        self._held: tuple[float, float] | None = None
+        self._line: tuple[float, float] | None = None
+        self._line_fitted = False  # whether _line holds this sample's fit
 
     def update(self, t: float, z: float) -> UpdateResult:
         """Take one deck height sample z [m] at time t [s] (strictly increasing)."""
@@ -80,6 +85,7 @@ class HeavePredictor:
         last = self.t
         if last is not None and t <= last:
             return self._reject(NOT_INCREASING)
+        self._held, self._line_fitted = None, False
         c = self.config
         if last is not None and t - last > c.reinit_gap_s:
             self._times.clear()
@@ -188,10 +194,13 @@ class HeavePredictor:
         now = self.t
         t = now + h
         if self._fit is None:  # not enough data for the modes yet: hold the mean
-            _, values = self._window()
-            std = float(values.std()) if len(values) > 1 else self.config.measurement_std
+            if self._held is None:
+                _, values = self._window()
+                std = float(values.std()) if len(values) > 1 else self.config.measurement_std
+                self._held = (float(values.mean()), std)
+            mean, std = self._held
             n = len(h)
-            return HeavePrediction(t, np.full(n, values.mean()), np.zeros(n), np.full(n, std))
+            return HeavePrediction(t, np.full(n, mean), np.zeros(n), np.full(n, std))
         theta, P = self._fit
         H = self._regressors(t)
         dH = np.zeros_like(H)
@@ -208,6 +217,20 @@ class HeavePredictor:
         """The faded residual line (module docstring) and its rate at horizons ``h`` [s] after
         the latest sample at ``now`` [s], against the mode model ``theta``; None when off or
         when the nowcast window holds too few samples to fit it."""
+        if not self._line_fitted:
+            self._line, self._line_fitted = self._nowcast_line(theta, now), True
+        if self._line is None:
+            return None
+        level, rate = self._line
+        c = self.config
+        fade = np.exp(-h / c.nowcast_decay_s)
+        line = level + rate * h
+        return line * fade, (rate - line / c.nowcast_decay_s) * fade
+
+    def _nowcast_line(self, theta: Array, now: float) -> tuple[float, float] | None:
+        """The nowcast's level [m] and rate [m/s] at the latest sample ``now`` [s] against the
+        mode model ``theta``; None when off or when the nowcast window holds too few samples
+        to fit it."""
         c = self.config
         order = c.nowcast_order
         if c.nowcast_window_s <= 0.0 or len(self._recent) < order + 2:
@@ -223,6 +246,4 @@ class HeavePredictor:
             coefficients[k] ** 3 / (coefficients[k] ** 2 + variances[k]) if k <= order else 0.0
             for k in (0, 1)
         )
-        fade = np.exp(-h / c.nowcast_decay_s)
-        line = level + rate * h
-        return line * fade, (rate - line / c.nowcast_decay_s) * fade
+        return float(level), float(rate)
