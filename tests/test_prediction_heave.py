@@ -158,6 +158,6 @@ def test_what_predict_keeps_between_calls_follows_every_sample():
         for kept, h in ((first, horizons), (again, horizons + 0.02)):
             computed = scratch.predict(h)
             assert np.array_equal(kept.z, computed.z) and np.array_equal(kept.vz, computed.vz)
-        held_seen |= predictor._theta is None
-        modes_seen |= predictor._theta is not None and predictor._line_fitted
+        held_seen |= predictor._fit is None
+        modes_seen |= predictor._fit is not None and predictor._line_fitted
     assert held_seen and modes_seen
