@@ -45,9 +45,10 @@ def attempts(function=draw) -> list[Attempt]:
     ]
 
 
-def test_a_cluster_gets_the_costliest_attempts_first_ties_in_their_order():
-    order = [a.seed for a in submission_order(attempts())]
-    assert order == [2, 5, 1, 4, 7, 0, 3, 6]
+def test_a_cluster_gets_the_costliest_attempts_of_each_block_first_ties_in_their_order():
+    assert [a.seed for a in submission_order(attempts())] == [2, 5, 1, 4, 7, 0, 3, 6]
+    # blocks of 4 keep their order: an interrupted study has stored a prefix plus a block
+    assert [a.seed for a in submission_order(attempts(), block=4)] == [2, 1, 0, 3, 5, 4, 7, 6]
 
 
 def test_a_chase_attempt_costs_its_landing_request_time():

@@ -48,8 +48,7 @@ class Attempt:
     shared data) returns the payload stored under ``key``; the other fields fill the store's
     columns (``seed``: the attempt's own seed; ``speed`` [m/s]; ``rung``: sea state or rung).
     ``cost`` is the attempt's expected run time in any unit common to one run (e.g. simulated
-    seconds): a cluster starts the costliest first, so that no worker is left with a long
-    attempt while the others idle at the end (longest-processing-time-first)."""
+    seconds): a cluster starts the costliest of each block first (:func:`submission_order`)."""
 
     key: str
     function: Callable[..., Any]
@@ -250,10 +249,18 @@ class Engine:
             raise
 
 
-def submission_order(todo: Sequence[Attempt]) -> list[Attempt]:
-    """The attempts costliest first (equal costs in their given order): Dask runs the tasks of
-    one submission first in, first out (its scheduling policy), so long attempts start early."""
-    return sorted(todo, key=lambda a: -a.cost)
+#: attempts reordered together by :func:`submission_order`
+ORDER_BLOCK = 64
+
+
+def submission_order(todo: Sequence[Attempt], block: int = ORDER_BLOCK) -> list[Attempt]:
+    """The attempts in blocks of ``block`` in their given order, each block costliest first
+    (equal costs in their given order). Dask runs the tasks of one submission first in, first
+    out (its scheduling policy): within the last block the long attempts start early, so no
+    worker is left with one while the others idle; and an interrupted study has stored a prefix
+    of the attempts plus at most a block, so its first attempts can be reported while it runs."""
+    ranked = sorted(enumerate(todo), key=lambda item: (item[0] // block, -item[1].cost))
+    return [attempt for _, attempt in ranked]
 
 
 @contextmanager
