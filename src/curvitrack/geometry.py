@@ -57,9 +57,9 @@ def unwrap_headings(
     np.subtract(headings[1:], headings[:-1], out=steps[1:])
     # wrap_to_pi(steps) in place, then the running sum. The mod returns every value in
     # [0, 2 pi) exactly, so it is skipped when all steps + pi are in it for sure: every |step|
-    # < 3 (sum of squares < 9; one BLAS call; NaN and inf fail it). The usual case, and the mod
-    # is the most expensive step.
-    small = steps @ steps < 9.0
+    # < 3 (NaN and inf fail it; no overflow warning for huge steps). The usual case, and the
+    # mod is the most expensive step.
+    small = bool(-3.0 < steps.min() and steps.max() < 3.0) if len(steps) else True
     steps += math.pi
     if not small:
         np.mod(steps, TWO_PI, out=steps)
