@@ -93,6 +93,27 @@ def test_a_worker_killed_mid_attempt_is_replaced_and_its_attempt_rerun(tmp_path)
     assert [r.tobytes() for r in results] == [draw(1.0, seed).tobytes() for seed in range(8)]
 
 
+def cancelled_once(marker: str, scale: float, seed: int) -> np.ndarray:
+    """Attempt 3's task has the cluster cancel it (for every client) the first time it runs."""
+    if seed == 3 and not os.path.exists(marker):
+        from distributed import Future, get_client, get_worker
+
+        Path(marker).write_text("cancelled")
+        client = get_client()
+        client.cancel([Future(get_worker().get_current_task(), client)], force=True)
+        time.sleep(2.0)  # the cancellation reaches the study's client before this returns
+    return draw(scale, seed)
+
+
+def test_a_task_the_cluster_cancels_is_submitted_again(tmp_path):
+    marker = str(tmp_path / "cancelled")
+    work = [replace(a, function=cancelled_once, args=(marker, 1.0, *a.args)) for a in attempts()]
+    with Engine(2) as engine, open_store(tmp_path / "store", {"a": 1}) as store:
+        results = engine.run(work, store, describe, progress=False, shared=None)
+    assert Path(marker).read_text() == "cancelled"
+    assert [r.tobytes() for r in results] == [draw(1.0, seed).tobytes() for seed in range(8)]
+
+
 def test_a_rerun_skips_stored_attempts_and_failed_ones_are_retried(tmp_path):
     with Engine(1) as engine, open_store(tmp_path, {"a": 1}) as store:
         with pytest.raises(AttemptsFailed, match="1 of 8"):

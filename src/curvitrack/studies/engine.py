@@ -30,6 +30,7 @@ import signal
 import threading
 import time
 import traceback
+from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -212,6 +213,7 @@ class Engine:
         from distributed import as_completed
 
         pending: dict[Any, Attempt] = {}
+        resubmits: Counter[str] = Counter()
         todo = submission_order(todo)
         try:
             with sigint_as_flag() as interrupted:  # from the start: Ctrl-C while workers start
@@ -237,8 +239,17 @@ class Engine:
                         continue
                     for future in ready:
                         attempt = pending.pop(future)
-                        if future.status == "error":
-                            finish(attempt, None, future.exception())
+                        if future.status == "cancelled" and resubmits[attempt.key] < RESUBMITS:
+                            # the cluster lost it (e.g. a client or scheduler paused past its
+                            # timeouts): submit it again; it computes the same result
+                            resubmits[attempt.key] += 1
+                            again = client.submit(
+                                _call, attempt.function, attempt.args, head=head, pure=False
+                            )
+                            pending[again] = attempt
+                            arrivals.add(again)
+                        elif future.status in ("error", "cancelled"):
+                            finish(attempt, None, _task_error(future))
                         else:
                             finish(attempt, future.result(), None)
                         future.release()
@@ -249,6 +260,8 @@ class Engine:
             raise
 
 
+#: how often a task the cluster cancelled (lost) is submitted again before its attempt fails
+RESUBMITS = 3
 #: attempts reordered together by :func:`submission_order`
 ORDER_BLOCK = 64
 
@@ -278,6 +291,13 @@ def engine_for(
 def _call(function: Callable[..., Any], args: tuple, head: tuple = ()) -> Any:
     """A task: ``function(*head, *args)`` (``head``: the shared data, resolved by Dask)."""
     return function(*head, *args)
+
+
+def _task_error(future: Any) -> BaseException:
+    """The exception of a task that raised, or why the cluster gave up on a cancelled one."""
+    if future.status == "cancelled":
+        return RuntimeError(f"the cluster cancelled the task {RESUBMITS + 1} times")
+    return future.exception()
 
 
 def _row(attempt: Attempt, outcome: str, metrics: dict, log: str, payload: Any) -> Row:
