@@ -57,14 +57,17 @@ def test_euler_round_trip(r, p, y):
 
 
 @pytest.mark.parametrize("scale", [1e-3, 0.5, 2.0, 4.0, 50.0])
-def test_unwrap_into_out_matches_the_wrap_formula_bit_for_bit(scale):
-    # steps of every size: below 3 rad the mod is skipped, above it runs; both must give the
-    # formula's values exactly (start + running sum of wrap_to_pi of the steps)
+def test_unwrap_into_out_matches_the_wrap_formula(scale):
+    # steps of every size: a continuous sequence (every step below 3 rad) comes back exactly as
+    # it is; otherwise the values are the formula's exactly (start + running sum of wrap_to_pi
+    # of the steps)
     rng = np.random.default_rng(7)
     headings = rng.normal(0.0, scale, 100).cumsum()
-    start = float(rng.normal(0.0, 3.0))
+    start = float(headings[0] + rng.normal(0.0, min(scale, 1.0)))
     steps = np.diff(headings, prepend=start)
-    expected = start + wrap_to_pi(steps).cumsum()
+    continuous = bool(np.abs(steps).max() < 3.0)
+    expected = headings.copy() if continuous else start + wrap_to_pi(steps).cumsum()
+    np.testing.assert_allclose(expected, start + wrap_to_pi(steps).cumsum(), atol=1e-9)
     assert np.array_equal(unwrap_headings(start, headings), expected)
     out = headings.copy()
     returned = unwrap_headings(start, out, out=out)  # in place
@@ -73,6 +76,11 @@ def test_unwrap_into_out_matches_the_wrap_formula_bit_for_bit(scale):
     strided[:, 1] = headings
     unwrap_headings(start, strided[:, 1], out=strided[:, 1])
     assert np.array_equal(strided[:, 1], expected)
+
+
+def test_unwrap_shifts_a_continuous_sequence_that_starts_a_turn_away():
+    headings = np.array([0.1, 0.2, 0.3])
+    np.testing.assert_allclose(unwrap_headings(2 * math.pi, headings), headings + 2 * math.pi)
 
 
 def test_unwrap_of_nothing_and_of_nan():

@@ -50,21 +50,32 @@ def unwrap_headings(
     """Headings [rad] (N,) shifted by multiples of 2 pi into a continuous sequence whose first
     value lies within pi of ``start`` [rad] (each step the short way round): the one heading
     unwrap of the project (MPC references, the mission's deck tracking). ``out`` (N,), which
-    may be ``headings`` itself, takes the result instead of a new array."""
+    may be ``headings`` itself, takes the result instead of a new array.
+
+    A sequence that is continuous already (every step, the first one from ``start``, below
+    3 rad < pi in size: the usual case, e.g. a reference the mission unwrapped) is its own
+    unwrap and is returned as it is; otherwise the result is ``start`` plus the running sum of
+    the wrapped steps."""
     headings = np.asarray(headings, dtype=float)
+    if out is None:
+        out = np.empty_like(headings)
+    if not len(headings):
+        return out
     steps = np.empty_like(headings)
     np.subtract(headings[:1], start, out=steps[:1])
     np.subtract(headings[1:], headings[:-1], out=steps[1:])
-    # wrap_to_pi(steps) in place, then the running sum. The mod returns every value in
-    # [0, 2 pi) exactly, so it is skipped when all steps + pi are in it for sure: every |step|
-    # < 3 (NaN and inf fail it; no overflow warning for huge steps). The usual case, and the
-    # mod is the most expensive step.
-    small = bool(-3.0 < steps.min() and steps.max() < 3.0) if len(steps) else True
+    # min / max: NaN and inf fail the test, and huge (hostile) steps give no overflow warning
+    # (a sum of squares would)
+    if -3.0 < steps.min() and steps.max() < 3.0:
+        if out is not headings:
+            np.copyto(out, headings)
+        return out
+    # wrap_to_pi(steps) in place, then the running sum (add.accumulate: cumsum without its
+    # Python overhead)
     steps += math.pi
-    if not small:
-        np.mod(steps, TWO_PI, out=steps)
+    np.mod(steps, TWO_PI, out=steps)
     steps -= math.pi
-    np.add.accumulate(steps, out=steps)  # cumsum without its Python overhead
+    np.add.accumulate(steps, out=steps)
     return np.add(start, steps, out=out)
 
 
