@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from curvitrack.errors import InputError
-from curvitrack.prediction.base import NON_FINITE, NOT_INCREASING
+from curvitrack.prediction.base import NON_FINITE, NOT_INCREASING, OUTLIER
 from curvitrack.prediction.config import HeaveConfig
 from curvitrack.prediction.heave import HeavePredictor
 
@@ -161,3 +161,22 @@ def test_what_predict_keeps_between_calls_follows_every_sample():
         held_seen |= predictor._fit is None
         modes_seen |= predictor._fit is not None and predictor._line_fitted
     assert held_seen and modes_seen
+
+
+def test_a_rejected_outlier_changes_nothing():
+    # spikes of 3 m on a deck of +-0.4 m are gated out once the modes are identified; the
+    # predictor then predicts exactly as a twin that was given only the accepted samples
+    rng = np.random.default_rng(5)
+    predictor, twin = HeavePredictor(), HeavePredictor()
+    horizons = np.array([0.0, 0.5, 1.0, 2.0])
+    for k, t in enumerate(np.arange(0.0, 60.0, 0.1)):
+        z = float(deck(t)[0] + rng.normal(0, 0.01))
+        spike = t > 30.0 and k % 7 == 0
+        result = predictor.update(float(t), z + 3.0 if spike else z)
+        if result.accepted:
+            assert twin.update(float(t), z + 3.0 if spike else z).accepted
+        else:
+            assert spike and result.reason == OUTLIER
+        ours, theirs = predictor.predict(t + horizons), twin.predict(t + horizons)
+        assert np.array_equal(ours.z, theirs.z) and np.array_equal(ours.z_std, theirs.z_std)
+    assert predictor.rejections[OUTLIER] >= 40

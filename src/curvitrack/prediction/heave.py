@@ -109,7 +109,10 @@ class HeavePredictor:
                 self._threshold,
             )
             if isinstance(result, float):
-                self._fit = theta, P  # the grown covariance stands; self.t stays as it was
+                # A rejected sample changes nothing: the fit stays at self.t, so the next
+                # sample grows its covariance once over the whole interval (keeping this growth
+                # too counted the interval up to the outlier twice). A run of outliers longer
+                # than reinit_gap_s restarts the predictor (the gap is counted from self.t).
                 return self._reject(OUTLIER)
             self._fit = result[0], result[1]
         self.t = t
