@@ -14,6 +14,7 @@ STUDIES: dict[str, str] = {
     "generalization": "curvitrack.cli.study_generalization:generalization",
     "heave": "curvitrack.cli.study_heave:heave",
     "safety": "curvitrack.cli.study_safety:safety",
+    "replay": "curvitrack.cli.study_replay:replay",
 }
 
 

@@ -74,6 +74,6 @@ def safety(
     if as_json:
         click.echo(json.dumps(result.as_json(), indent=2))
         return
-    click.echo(safety_markdown(result))
+    click.echo(safety_markdown(result, out))
     for name, path in written.items():
         click.echo(f"{name:>10}: {path}")

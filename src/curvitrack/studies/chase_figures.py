@@ -63,6 +63,29 @@ def write_histogram(path: str | Path, result) -> Path:
     return save_figure(fig, path)
 
 
+def draw_attempt_paths(ax, run, title: str) -> None:
+    """The deck's and the UAV's xy paths of one attempt's run, with the landing request, aborts
+    and the touchdown or crash marked."""
+    ax.plot(run.deck[:, 0], run.deck[:, 1], "-", color="0.3", lw=1.5, label="USV deck")
+    ax.plot(run.uav[:, 0], run.uav[:, 1], "-", lw=1.0, label="UAV")
+    for event in run.events:
+        if event.kind in ("landing_started", "abort", "lost"):
+            k = min(int(np.searchsorted(run.t, event.t)), len(run.t) - 1)
+            style = {"landing_started": "gv", "abort": "rx", "lost": "m."}[event.kind]
+            ax.plot(run.uav[k, 0], run.uav[k, 1], style, ms=7, label=event.kind)
+    if run.contact is not None:
+        marker = "g*" if run.contact.success else "r*"
+        ax.plot(run.uav[-1, 0], run.uav[-1, 1], marker, ms=14, label=run.contact.kind)
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles, strict=True))
+    ax.legend(unique.values(), unique.keys(), fontsize=7, loc="best")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    ax.set_title(title)
+
+
 def write_example_figure(path: str | Path, result) -> Path:
     """xy paths of the deck and the UAV in one example attempt per method, with the landing
     request, aborts and the touchdown or crash marked (paper Fig. 4)."""
@@ -70,25 +93,9 @@ def write_example_figure(path: str | Path, result) -> Path:
     fig, axes = new_figure(max(1, len(methods)), width=5.5, height=5.2)
     for ax, method in zip(axes, methods, strict=False):
         run = result.examples[method]
-        ax.plot(run.deck[:, 0], run.deck[:, 1], "-", color="0.3", lw=1.5, label="USV deck")
-        ax.plot(run.uav[:, 0], run.uav[:, 1], "-", lw=1.0, label="UAV")
-        for event in run.events:
-            if event.kind in ("landing_started", "abort", "lost"):
-                k = min(int(np.searchsorted(run.t, event.t)), len(run.t) - 1)
-                style = {"landing_started": "gv", "abort": "rx", "lost": "m."}[event.kind]
-                ax.plot(run.uav[k, 0], run.uav[k, 1], style, ms=7, label=event.kind)
-        if run.contact is not None:
-            marker = "g*" if run.contact.success else "r*"
-            ax.plot(run.uav[-1, 0], run.uav[-1, 1], marker, ms=14, label=run.contact.kind)
-        handles, labels = ax.get_legend_handles_labels()
-        unique = dict(zip(labels, handles, strict=True))
-        ax.legend(unique.values(), unique.keys(), fontsize=7, loc="best")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(True, alpha=0.3)
-        ax.set_xlabel("x east [m]")
-        ax.set_ylabel("y north [m]")
         record = next(r for r in result.records[method] if r.seed == run.seed)
-        ax.set_title(f"{method}, attempt {record.index} (seed {record.seed}): {record.outcome}")
+        title = f"{method}, attempt {record.index} (seed {record.seed}): {record.outcome}"
+        draw_attempt_paths(ax, run, title)
     return save_figure(fig, path)
 
 

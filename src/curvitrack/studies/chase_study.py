@@ -356,12 +356,23 @@ def study_fields(config: ChaseStudyConfig) -> dict:
     return fields
 
 
+def attempt_key(speed: float, index: int, method: str) -> str:
+    """The store's key of attempt ``index`` of ``method`` at vessel speed ``speed`` [m/s]."""
+    return f"{speed:g}ms/{index:07d}/{method}"
+
+
+def replay_command(folder: str | Path, key: str) -> str:
+    """The command line that flies the stored attempt ``key`` of the study in ``folder`` again
+    with its whole log (:mod:`curvitrack.studies.replay`)."""
+    return f"curvitrack study replay --out {folder} --key {key}"
+
+
 def attempts_of(config: ChaseStudyConfig, example_index: int = 0) -> list[Attempt]:
     """The study's attempts, index-major (attempt ``example_index`` keeps its whole run); each
     runs :func:`run_attempt` with ``config`` as the engine's shared data."""
     return [
         Attempt(
-            key=f"{config.speed:g}ms/{index:07d}/{method}",
+            key=attempt_key(config.speed, index, method),
             function=run_attempt,
             args=(method, index, index == example_index),
             seed=config.seed + index,

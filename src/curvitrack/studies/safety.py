@@ -28,6 +28,8 @@ from curvitrack.studies.chase_study import (
     AttemptRecord,
     ChaseStudyConfig,
     ChaseStudyResult,
+    attempt_key,
+    replay_command,
     run_chase_study,
     write_attempts_csv,
 )
@@ -162,8 +164,9 @@ def _pct(value: float) -> str:
     return f"{100 * value:.3g} %"
 
 
-def safety_markdown(result: SafetyResult) -> str:
-    """The rates table and the distributions table."""
+def safety_markdown(result: SafetyResult, out: str | Path | None = None) -> str:
+    """The rates table, the distributions table and the attempts that crashed or missed the
+    deck (with the command that replays each, for the study in ``out``)."""
     c = result.config
     level = f"{100 * c.confidence:g} %"
     from curvitrack.studies.ladder import chase_rung
@@ -190,7 +193,37 @@ def safety_markdown(result: SafetyResult) -> str:
             p = s.percentiles(name)
             values = " | ".join("-" if math.isnan(v) else f"{v:.3f}" for v in p.values())
             lines.append(f"| {m} | {name} [{unit}] | {s.samples[name].size} | {values} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + _failure_lines(result, out)) + "\n"
+
+
+def _failure_lines(result: SafetyResult, out: str | Path | None) -> list[str]:
+    """The crashed and missed attempts, one row each (none: a line saying so)."""
+    failed = [
+        r
+        for records in result.study.records.values()
+        for r in records
+        if r.outcome in ("crashed", "missed")
+    ]
+    if not failed:
+        return ["", "No attempt crashed or missed the deck."]
+    lines = [
+        "",
+        "Attempts that crashed or missed the deck (fly one again with its whole log: "
+        "`curvitrack study replay`):",
+        "",
+        "| method | attempt | outcome | contact from deck centre [m] | landing request [s] "
+        "| replay |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in failed:
+        key = attempt_key(result.config.speed, r.index, r.method)
+        offset = "-" if r.contact_offset is None else f"{r.contact_offset:.2f}"
+        command = f"`{replay_command(out, key)}`" if out is not None else key
+        lines.append(
+            f"| {r.method} | {r.index} | {r.outcome} | {offset} | {r.landing_time:.2f} "
+            f"| {command} |"
+        )
+    return lines
 
 
 def write_histograms(path: Path, result: SafetyResult) -> Path:
@@ -226,7 +259,7 @@ def write_safety_outputs(out: str | Path, result: SafetyResult) -> dict[str, Pat
     folder = Path(out)
     payload = {"config": result.config.model_dump(mode="json"), **result.as_json()}
     return {
-        "table": write_text(folder / "safety.md", safety_markdown(result)),
+        "table": write_text(folder / "safety.md", safety_markdown(result, folder)),
         "results": write_text(folder / "safety.json", json.dumps(payload, indent=2) + "\n"),
         "histograms": write_histograms(folder / "safety_histograms.png", result),
         "attempts": write_attempts_csv(folder / "attempts.csv", result.study),

@@ -100,10 +100,16 @@ def remove_store(path: Path) -> None:
 
 
 class StudyStore:
-    """An open study store (use :func:`open_store`)."""
+    """An open study store (use :func:`open_store`, or :func:`read_store` to only read one)."""
 
-    def __init__(self, path: Path, config: Mapping[str, Any]) -> None:
+    def __init__(self, path: Path, config: Mapping[str, Any] | None) -> None:
+        """Open ``path`` for the study ``config``; ``config=None`` opens an existing store
+        read-only (safe beside a study that is writing it: WAL readers do not block it)."""
         self.path = path
+        if config is None:
+            self.config_hash = ""
+            self._db = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+            return
         self.config_hash = config_hash(config)
         self._db = sqlite3.connect(path, timeout=30.0, isolation_level=None)
         self._db.execute("PRAGMA journal_mode=WAL")
@@ -146,12 +152,20 @@ class StudyStore:
             raise InputError(f"{self.path}: attempts not in the store: {missing[:3]}")
         return [found[k] for k in wanted]
 
-    def _config(self) -> Mapping[str, Any] | None:
+    def keys_with(self, outcomes: Iterable[str]) -> list[str]:
+        """Keys of the stored attempts whose outcome is one of ``outcomes``, sorted."""
+        wanted = sorted(set(outcomes))
+        marks = ",".join("?" * len(wanted))
+        query = f"SELECT key FROM attempts WHERE outcome IN ({marks}) ORDER BY key"
+        return [key for (key,) in self._db.execute(query, wanted)]
+
+    def stored_config(self) -> Mapping[str, Any] | None:
+        """The configuration of the study stored here (None: an empty store)."""
         row = self._db.execute("SELECT value FROM meta WHERE name = 'config'").fetchone()
         return None if row is None else json.loads(row[0])
 
     def _claim(self, config: Mapping[str, Any]) -> None:
-        stored = self._config()
+        stored = self.stored_config()
         if stored is None:
             text = json.dumps(config, sort_keys=True, default=str)
             self._db.execute("INSERT INTO meta VALUES ('config', ?)", (text,))
@@ -188,5 +202,28 @@ def open_store(
     try:
         store._claim(config)
         yield store
+    finally:
+        store.close()
+
+
+@contextlib.contextmanager
+def read_store(folder: str | Path) -> Iterator[tuple[StudyStore, Mapping[str, Any]]]:
+    """Open ``folder/study.sqlite`` read-only: (the store, its study's configuration); an
+    InputError when there is none, it is empty or it cannot be read (e.g. not SQLite)."""
+    path = Path(folder) / STORE_NAME
+    if not path.is_file():
+        raise InputError(f"{folder}: no study store here ({STORE_NAME}); give a study's --out")
+    try:
+        store = StudyStore(path, None)
+    except sqlite3.Error as error:
+        raise InputError(f"{path}: cannot read the study store: {error}") from None
+    try:
+        try:
+            config = store.stored_config()
+        except sqlite3.Error as error:
+            raise InputError(f"{path}: cannot read the study store: {error}") from None
+        if config is None:
+            raise InputError(f"{path}: the study store is empty (no study has run here)")
+        yield store, config
     finally:
         store.close()
