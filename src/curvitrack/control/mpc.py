@@ -164,10 +164,12 @@ class LandingMPC:
         self.model = TripleIntegratorModel(cfg.dt_p)
         mp, mc = self._mp, self._mc = cfg.prediction_horizon, cfg.control_horizon
         prediction = build_axis_prediction(cfg.dt_p, mp, mc)
-        # Flattened in (step, order) order: free = phi @ s_0 and forced = gamma @ U, both (3 Mp,);
-        # phi_t = phi' (3, 3 Mp) gives the free responses of all axes as (4, 3) @ phi_t.
-        self._phi_t = prediction.phi.reshape(mp * AXIS_ORDER, AXIS_ORDER).T.copy()
-        self._gamma = prediction.gamma.reshape(mp * AXIS_ORDER, mc)
+        # Flattened in (order, step) order (positions, then speeds, then accelerations of the
+        # Mp steps): free = phi @ s_0 and forced = gamma @ U, both (3 Mp,); phi_t = phi'
+        # (3, 3 Mp) gives the free responses of all axes as (4, 3) @ phi_t.
+        phi = prediction.phi.transpose(1, 0, 2).reshape(AXIS_ORDER * mp, AXIS_ORDER)
+        self._phi_t = phi.T.copy()
+        self._gamma = prediction.gamma.transpose(1, 0, 2).reshape(AXIS_ORDER * mp, mc)
         self._gamma_t = np.ascontiguousarray(self._gamma.T)  # (Mc, 3 Mp): U' Gamma' per axis
         # Position and speed rows (Mp, Mc), contiguous for the per-solve products.
         self._gamma_p = np.ascontiguousarray(prediction.gamma[:, 0, :])
@@ -185,22 +187,21 @@ class LandingMPC:
             self._group(
                 tuple(range(i * group_size, (i + 1) * group_size)),
                 linear_by_group[i],
-                self._hard_lower[i],
-                self._hard_upper[i],
+                self._hard_bounds_rows[0, i],
+                self._hard_bounds_rows[1, i],
             )
             for i in range(n_groups)
         ]
         self.reset()
 
     def _buffers(self) -> None:
-        """Per-solve buffers (per-axis layout: (4, 3 Mp) in (step, order) order per axis), so
+        """Per-solve buffers (per-axis layout: (4, 3 Mp) in (order, step) order per axis), so
         that ``solve`` allocates little."""
         mp, mc, n_states = self._mp, self._mc, N_AXES * self._mp * AXIS_ORDER
         self._frees = np.empty((N_AXES, mp * AXIS_ORDER))
         self._residual = np.empty((N_AXES, mp * AXIS_ORDER))
         self._reference_axes = np.empty((N_AXES, mp * AXIS_ORDER))  # the reference, unwrapped
-        self._reference_headings = self._reference_axes[AXES.index("heading"), 0::AXIS_ORDER]
-        self._free_va = np.empty((N_AXES, 2, mp))  # free speeds and accelerations
+        self._reference_headings = self._reference_axes[AXES.index("heading"), :mp]
         self._change_term = np.empty(N_AXES)  # 2 T u_prev
         # The plan: the predicted states (4, 3 Mp) and then the jerks (Mc, 4), one buffer, and
         # its |entry| bounds (position: none) for the violation.
@@ -210,21 +211,17 @@ class LandingMPC:
         self._plan_excess = np.empty_like(self._plan)
         state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1)
         self._plan_limits = np.concatenate(
-            (np.tile(state_limits, (1, mp)).ravel(), np.tile(self._jerk, mc))
+            (np.repeat(state_limits, mp, 1).ravel(), np.tile(self._jerk, mc))
         )
 
     def _index_maps(self) -> None:
         """Index maps between the state layout (Mp, 12) and the per-axis layout (4, 3 Mp)."""
         mp = self._mp
-        # The per-axis entries of the speeds and accelerations as (axis, v | a, step).
         step, axis, order = np.meshgrid(
             np.arange(mp), np.arange(N_AXES), np.arange(AXIS_ORDER), indexing="ij"
         )
-        self._to_states = (axis * mp * AXIS_ORDER + step * AXIS_ORDER + order).ravel()
+        self._to_states = (axis * mp * AXIS_ORDER + order * mp + step).ravel()
         self._to_axes = np.argsort(self._to_states)
-        self._va_entries = self._to_states.reshape(mp, N_AXES, AXIS_ORDER)[:, :, 1:].transpose(
-            1, 2, 0
-        )
 
     def _cost(self, prediction: AxisPrediction) -> None:
         """J1's Hessians and gradient maps per axis (paper eq. 8)."""
@@ -238,14 +235,14 @@ class LandingMPC:
         # one G: (axes, G) pairs, less memory for every solve to read.
         self._hessians = np.empty((N_AXES, mc, mc))
         for axis in range(N_AXES):
-            w = np.tile(weights[axis], mp)
+            w = np.repeat(weights[axis], mp)
             self._hessians[axis] = (
                 2.0 * (self._gamma.T * w) @ self._gamma + 2.0 * self._changes[axis] * dd
             )
         self._gradients: list[tuple[slice, NDArray[np.float64]]] = []
         for _, run in itertools.groupby(range(N_AXES), key=lambda axis: tuple(weights[axis])):
             axes = list(run)
-            w = np.tile(weights[axes[0]], mp)
+            w = np.repeat(weights[axes[0]], mp)
             # Stored transposed, G_a' (3 Mp, Mc): f of all the axes is one (axes, 3 Mp) @ G_a'.
             gradient_t = np.ascontiguousarray((2.0 * self._gamma.T * w).T)
             self._gradients.append((slice(axes[0], axes[-1] + 1), gradient_t))
@@ -259,22 +256,23 @@ class LandingMPC:
         # Column-major (qpmad's layout) and one array for every axis: the four per-axis backends
         # then share one copy of it instead of making one each (less memory per solve to read).
         self._hard_rows = np.asfortranarray(np.vstack((self._gamma_v, prediction.gamma[:, 2, :])))
-        self._row_limits = np.stack(  # (axis, speed | acceleration, step)
+        row_limits = np.stack(  # (axis, speed | acceleration, step)
             (np.repeat(self._speed[:, None], mp, 1), np.repeat(self._acc[:, None], mp, 1)), 1
         )
-        self._row_lower_limits = -self._row_limits
-        # The hard QPs' bounds as the backends take them, one row per axis group: the group's
-        # jerk bounds, then its rows (BlockDiagonal order). _row_lower/_row_upper view the rows
-        # as (axis, v | a, step) for _hard_bounds; the jerk bounds are constant.
+        self._signed_row_limits = np.stack((-row_limits, row_limits))  # (lower | upper, ...)
+        # The hard QPs' bounds as the backends take them: lower and upper, one row per axis
+        # group: the group's jerk bounds, then its rows (BlockDiagonal order). _row_bounds views
+        # the rows as (lower | upper, axis, v | a, step) for _hard_bounds; the jerk bounds are
+        # constant.
         group_size = 1 if cfg.split_axes else N_AXES
         n_groups = N_AXES // group_size
         jerks = group_size * mc
-        self._hard_lower = np.empty((n_groups, group_size * (mc + 2 * mp)))
-        self._hard_upper = np.empty_like(self._hard_lower)
-        for bounds, sign in ((self._hard_lower, -1.0), (self._hard_upper, 1.0)):
+        self._hard_bounds_rows = np.empty((2, n_groups, group_size * (mc + 2 * mp)))
+        for bounds, sign in zip(self._hard_bounds_rows, (-1.0, 1.0), strict=True):
             np.reshape(bounds[:, :jerks], (N_AXES, mc), copy=False)[:] = sign * self._jerk[:, None]
-        self._row_lower = np.reshape(self._hard_lower[:, jerks:], (N_AXES, 2, mp), copy=False)
-        self._row_upper = np.reshape(self._hard_upper[:, jerks:], (N_AXES, 2, mp), copy=False)
+        self._row_bounds = np.reshape(
+            self._hard_bounds_rows[:, :, jerks:], (2, N_AXES, 2, mp), copy=False
+        )
         self._zero_weights = np.zeros(mp)  # 2 alpha_L f with J2 off (never written)
         self._weighted_gamma_v = np.empty((mp, mc)).T  # G_v' diag(2 alpha_L f), (Mc, Mp)
         return group_size, n_groups, jerks
@@ -386,7 +384,7 @@ class LandingMPC:
         state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
         self._take_reference(float(state[_HEADING]), reference)
         previous_input = self._previous_inputs[0].copy()
-        # Free responses of all axes, (N_AXES, 3 Mp) in (step, order) order.
+        # Free responses of all axes, (N_AXES, 3 Mp) in (order, step) order.
         frees = np.matmul(state.reshape(N_AXES, AXIS_ORDER), self._phi_t, out=self._frees)
         self._qp_time_s = 0.0
         try:
@@ -471,10 +469,8 @@ class LandingMPC:
     def _hard_bounds(self, frees: NDArray[np.float64]) -> None:
         """Fill the hard QPs' row bounds (all axes), ``-limit - free <= G U <= limit - free``,
         for the free responses (4, 3 Mp)."""
-        # (axis, v | a, step); mode "clip" does not buffer ``out`` (the indices are valid)
-        free_va = frees.take(self._va_entries, out=self._free_va, mode="clip")
-        np.subtract(self._row_lower_limits, free_va, out=self._row_lower)
-        np.subtract(self._row_limits, free_va, out=self._row_upper)
+        free_va = frees.reshape(N_AXES, AXIS_ORDER, self._mp)[:, 1:]  # (axis, v | a, step)
+        np.subtract(self._signed_row_limits, free_va, out=self._row_bounds)
 
     def _axis_hessian(self, axis: int) -> NDArray[np.float64]:
         """The J1 (+ J2 for z) Hessian of one axis as the hard backends currently hold it."""
@@ -498,7 +494,8 @@ class LandingMPC:
         self, axis: int, free: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(lower, upper) of the soft QP: jerks, slacks >= 0, ``+-G U - s <= limit -+ free``."""
-        free_v, free_a = free[1::AXIS_ORDER], free[2::AXIS_ORDER]
+        mp = self._mp
+        free_v, free_a = free[mp : 2 * mp], free[2 * mp :]
         speed, acc, jerk = self._speed[axis], self._acc[axis], self._jerk[axis]
         upper = np.concatenate(
             (
@@ -590,7 +587,7 @@ class LandingMPC:
         w = self._zero_weights
         if deck is not None:
             deck_z, deck_vz = deck
-            free_p, free_v = free[0::AXIS_ORDER], free[1::AXIS_ORDER]
+            free_p, free_v = free[: self._mp], free[self._mp : 2 * self._mp]
             heights = free_p + self._gamma_p @ self._previous_inputs[:, _Z_AXIS] - deck_z
             f = landing_weight(heights, self.config.landing)
             if f.max() >= self.config.landing_weight_floor:
