@@ -48,3 +48,46 @@ def test_the_closed_loops_pieces_take_at_most_4_positional_arguments():
         if path.name in CLOSED_LOOP and positional(node) > MAX_POSITIONAL
     ]
     assert not wide, wide
+
+
+@pytest.mark.parametrize("package", ["control", "prediction", "sim"])
+def test_the_lazy_exports_are_typed_and_load_what_they_name(package):
+    # the TYPE_CHECKING imports (what type checkers and IDEs see) name exactly the exports that
+    # the package loads on first use, from the same modules
+    import importlib
+
+    path = REPO_ROOT / "src" / "curvitrack" / package / "__init__.py"
+    tree = ast.parse(path.read_text())
+    typed: dict[str, str] = {}
+    exports: dict[str, str] = {}
+    for node in tree.body:
+        if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING":
+            for imported in node.body:
+                assert isinstance(imported, ast.ImportFrom) and imported.module is not None
+                for alias in imported.names:
+                    assert alias.asname == alias.name  # re-exported for type checkers
+                    typed[alias.name] = imported.module.removeprefix(f"curvitrack.{package}.")
+        if isinstance(node, ast.Assign) and ast.unparse(node.targets[0]) == "_EXPORTS":
+            exports = ast.literal_eval(node.value)
+    assert exports and typed == exports
+    module = importlib.import_module(f"curvitrack.{package}")
+    for name, source in exports.items():
+        defined = getattr(importlib.import_module(f"curvitrack.{package}.{source}"), name)
+        assert getattr(module, name) is defined and name in module.__all__
+
+
+def test_a_users_code_sees_the_types_of_the_exports(tmp_path):
+    # the package is typed (py.typed): a user's type checker sees what an export returns
+    from mypy import api
+
+    user = tmp_path / "user.py"
+    user.write_text(
+        "from curvitrack.control import LandingMPC\n"
+        "from curvitrack.prediction import CurviTrack\n"
+        "reveal_type(LandingMPC().config.solver)\n"
+        "reveal_type(CurviTrack().t)\n"
+    )
+    out, _, _ = api.run([str(user), "--cache-dir", str(tmp_path / "cache"), "--follow-imports",
+                         "silent"])  # fmt: skip
+    assert "Revealed type is \"Literal['daqp'] | Literal['qpmad'] | Literal['osqp']\"" in out, out
+    assert 'Revealed type is "float | None"' in out, out
