@@ -114,14 +114,25 @@ class Engine:
     def __exit__(self, *_: object) -> None:
         self.close()
 
-    def close(self) -> None:
-        """Close the client and the local cluster (ends its worker processes)."""
+    def close(self, timeout: float | None = None) -> None:
+        """Close the client and the local cluster (ends its worker processes).
+
+        Shutting down only ends processes: every result is stored by then. So a shutdown slower
+        than ``timeout`` [s] (default :data:`CLOSE_TIMEOUT_S`; worker processes that take long
+        to exit on a loaded machine, Dask then kills them) is a warning, not an error that would
+        end a finished study before its tables are written."""
+        timeout = CLOSE_TIMEOUT_S if timeout is None else timeout
         client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
         self._shared = (None, ())
-        if client is not None:
-            client.close(timeout=5)
-        if cluster is not None:
-            cluster.close(timeout=5)
+        for name, part in (("client", client), ("local cluster", cluster)):
+            if part is None:
+                continue
+            try:
+                part.close(timeout=timeout)
+            except TimeoutError:
+                logging.getLogger(__name__).warning(
+                    "the Dask %s took longer than %g s to close", name, timeout
+                )
 
     def client(self) -> Any:
         """The Dask client, starting the local cluster or joining the scheduler on first use."""
@@ -256,12 +267,17 @@ class Engine:
         except BaseException:  # Ctrl-C or a broken client: end now, not after every queued one
             if self._client is not None and pending:
                 self._client.cancel(list(pending), force=True)
-            self.close()
+            self.close(INTERRUPTED_CLOSE_TIMEOUT_S)
             raise
 
 
 #: how often a task the cluster cancelled (lost) is submitted again before its attempt fails
 RESUBMITS = 3
+#: seconds the Dask client and local cluster get to close (Dask's own default, 5 s, was
+#: exceeded by worker processes exiting on this 2-core machine at a load of 10)
+CLOSE_TIMEOUT_S = 60.0
+#: the same after Ctrl-C or a broken client: the user is waiting to get out
+INTERRUPTED_CLOSE_TIMEOUT_S = 5.0
 #: attempts reordered together by :func:`submission_order`
 ORDER_BLOCK = 64
 
