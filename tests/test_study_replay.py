@@ -93,7 +93,7 @@ def test_bad_replays_are_one_line_errors(study, tmp_path, capsys):
     # a store of another kind of study
     other = tmp_path / "other"
     with open_store(other, {"horizons": [1.0]}) as store:
-        store.put(Row("a", 0, "lkf12", None, "calm", "done", {"index": 0}, "", None))
+        store.put(Row("a", 0, "lkf12", None, "calm", "done", {"error": 0.1}, "", None))
     assert "not a chase or safety study" in _replay_error(
         capsys, "--out", str(other), "--key", "a"
     )

@@ -73,15 +73,16 @@ class Replay:
         return "same outcome; some metrics differ: the code changed since the study ran"
 
 
-def study_config(stored: Mapping[str, Any], index: int, source: str) -> ChaseStudyConfig:
-    """The study configuration a store holds (its fields but ``attempts``), with enough
-    attempts for attempt ``index``; an InputError when the store is not a chase-type study."""
+def study_class(stored: Mapping[str, Any], source: str) -> type[ChaseStudyConfig]:
+    """The configuration class of the study whose stored fields (all but ``attempts``) are
+    ``stored``; an InputError when it is not a chase-type study of this curvitrack version."""
+
     def fields(study: type[ChaseStudyConfig]) -> set[str]:
         return set(study.model_fields) - {"attempts"}
 
     for study in _STUDIES:
         if set(stored) == fields(study):
-            return build_config(study, {**stored, "attempts": index + 1}, source=source)
+            return study
     closest = min(_STUDIES, key=lambda study: len(fields(study) ^ set(stored)))
     if len(fields(closest) & set(stored)) < len(fields(closest)) // 2:
         raise InputError(f"{source}: not a chase or safety study (only theirs can be replayed)")
@@ -92,16 +93,27 @@ def study_config(stored: Mapping[str, Any], index: int, source: str) -> ChaseStu
     )
 
 
+def study_config(stored: Mapping[str, Any], index: int, source: str) -> ChaseStudyConfig:
+    """The study configuration a store holds, with enough attempts for attempt ``index``."""
+    study = study_class(stored, source)
+    return build_config(study, {**stored, "attempts": index + 1}, source=source)
+
+
 def replay_attempt(folder: str | Path, key: str) -> Replay:
     """Fly the stored attempt ``key`` of the study in ``folder`` again, with its whole log."""
     folder = Path(folder)
+    source = f"{folder} (its stored configuration)"
     with read_store(folder) as (store, stored_config):
-        if key not in store.done():
-            shown = ", ".join(sorted(store.done())[:3]) or "none"
+        study_class(stored_config, source)  # a chase-type study, before anything else
+        done = store.done()
+        if key not in done:
+            shown = ", ".join(sorted(done)[:3]) or "none"
             raise InputError(f"{store.path}: no finished attempt {key!r} (stored: {shown}, ...)")
         (row,) = store.rows([key])
-    index = int(row.metrics["index"])
-    config = study_config(stored_config, index, f"{folder} (its stored configuration)")
+    index = row.metrics.get("index")
+    if not isinstance(index, int):
+        raise InputError(f"{store.path}: attempt {key!r} has no attempt index in its metrics")
+    config = study_config(stored_config, index, source)
     record, run = run_attempt(config, row.method, index, keep_run=True)
     if run is None:  # keep_run=True keeps it
         raise RuntimeError(f"the run of attempt {key} was not kept")
