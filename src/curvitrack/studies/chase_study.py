@@ -56,6 +56,8 @@ PAPER: dict[str, dict[str, float]] = {
 }
 PAPER_ATTEMPTS = 50  # the paper's attempts per method
 OUTCOMES = ("success", "aborted", "crashed", "missed", "unfinished")
+#: the outcomes that put the UAV in the water or off the deck: what a campaign report lists
+OFF_DECK = ("crashed", "missed")
 METHODS = ("curvitrack", "lkf12")
 
 

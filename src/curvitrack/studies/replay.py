@@ -22,6 +22,7 @@ from curvitrack.configbase import build_config
 from curvitrack.errors import InputError
 from curvitrack.sim.chase_log import ChaseResult
 from curvitrack.studies.chase_study import (
+    OFF_DECK,
     AttemptRecord,
     ChaseStudyConfig,
     attempt_key,
@@ -33,9 +34,6 @@ from curvitrack.studies.store import Row, read_store
 
 #: The study configurations a store can hold attempts of (the chase study's kind of attempt).
 _STUDIES: tuple[type[ChaseStudyConfig], ...] = (SafetyConfig, ChaseStudyConfig)
-#: the failures a report points to (study outcomes, :data:`~curvitrack.studies.chase_study.
-#: OUTCOMES`)
-FAILURES = ("crashed", "missed")
 
 
 @dataclass(frozen=True)
@@ -132,7 +130,7 @@ def key_of(folder: str | Path, index: int, method: str) -> str:
 def failure_keys(folder: str | Path) -> list[str]:
     """Keys of the stored attempts that crashed or missed the deck (the ones to look at)."""
     with read_store(folder) as (store, _):
-        return store.keys_with(FAILURES)
+        return store.keys_with(OFF_DECK)
 
 
 def replay_markdown(replay: Replay) -> str:

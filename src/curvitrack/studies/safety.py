@@ -25,6 +25,7 @@ import numpy as np
 from pydantic import Field
 
 from curvitrack.studies.chase_study import (
+    OFF_DECK,
     AttemptRecord,
     ChaseStudyConfig,
     ChaseStudyResult,
@@ -202,7 +203,7 @@ def _failure_lines(result: SafetyResult, out: str | Path | None) -> list[str]:
         r
         for records in result.study.records.values()
         for r in records
-        if r.outcome in ("crashed", "missed")
+        if r.outcome in OFF_DECK
     ]
     if not failed:
         return ["", "No attempt crashed or missed the deck."]
