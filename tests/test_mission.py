@@ -299,6 +299,56 @@ def test_rangefinder_disagreement_aborts_the_final_descent():
     assert out.mode is Mode.ABORT and "rangefinder" in mission.events[-1].detail
 
 
+class HighForecastDeck(StraightDeck):
+    """A deck whose forecast places the surface ``bias`` [m] above the real one."""
+
+    def __init__(self, bias: float):
+        super().__init__()
+        self.bias = bias
+
+    def forecast(self, t) -> DeckForecast:
+        f = super().forecast(t)
+        return DeckForecast(
+            f.t, f.x, f.y, f.z + self.bias, f.vx, f.vy, f.vz, f.heading, f.heading_rate
+        )
+
+
+def test_the_final_descent_flies_above_the_deck_the_rangefinder_measures():
+    """A forecast deck 0.12 m high would hold the gear 2 cm above the real deck (the reference
+    ends touchdown_press = 0.1 m below the forecast's): from the gate on, the gear's height is
+    flown above the deck the rangefinder measures, so it reaches the real one. A reading that
+    disagrees by more than rangefinder_tolerance (not the deck) corrects nothing."""
+    bias = 0.12
+    mission, deck = new_mission(), HighForecastDeck(bias)
+    gear = mission.config.gear_height
+
+    def real_deck(t: float) -> float:
+        return float(deck.position(t)[2])
+
+    mission.start_landing()
+    t, out, outputs = 0.0, None, []
+    while t <= 14.0:  # a perfect tracker has no contact: it would sink through the deck
+        state = perfect_tracker(t, out)
+        rangefinder = max(state[Z] - gear - real_deck(t), 0.0)
+        out = mission.step(t, state, deck.forecast(t), t, rangefinder)
+        outputs.append((t, out))
+        if out.reference[0, Z] - gear < real_deck(t + DT_P):  # the gear's reference: contact
+            break
+        t += TICK
+    assert mission.mode is Mode.TOUCHDOWN  # reached within the 0.1 m press, not hovering above
+    gate_t = next(e.t for e in mission.events if e.kind == "gate_open")
+    landing = [(t_out, o) for t_out, o in outputs if o.deck_z is not None]
+    assert any(t_out < gate_t for t_out, _ in landing) and landing[-1][0] > gate_t
+    for t_out, o in landing:  # J2's deck: the forecast's before the gate, the measured one after
+        expected = deck.forecast(t_out).z[0] if t_out < gate_t else real_deck(t_out + DT_P)
+        assert o.deck_z[0] == pytest.approx(expected + gear, abs=1e-9)
+    # a reading that is not the deck (water far below) leaves the forecast's deck
+    t += TICK
+    far = mission.step(t, out.reference[0].copy(), deck.forecast(t), t, rangefinder_height=2.5)
+    assert far.mode is Mode.TOUCHDOWN
+    assert far.deck_z[0] == pytest.approx(deck.forecast(t).z[0] + gear)
+
+
 def test_failure_brakes_and_climbs_then_searches():
     mission, deck = new_mission(), StraightDeck()
     mission.start_landing()

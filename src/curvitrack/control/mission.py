@@ -270,6 +270,9 @@ class _Estimate:
     offset: float  # horizontal UAV-deck distance now [m] (inf without a forecast)
     height: float  # gear height above the deck [m]
     geometric_height: float | None  # the same from odometry and the deck forecast
+    # the deck's height under the gear as the rangefinder measures it minus the forecast's [m]
+    # (geometric height - rangefinder height); 0 without a reading within rangefinder_tolerance
+    deck_correction: float = 0.0
 
 
 @dataclass
@@ -583,10 +586,13 @@ class LandingMission:
             return _Estimate(None, math.inf, height, None)
         deck = forecast.position_at(t)
         geometric = gear_z - deck[2]
-        height = rangefinder_height if rangefinder_height is not None else geometric
-        return _Estimate(
-            deck, math.hypot(state[X] - deck[0], state[Y] - deck[1]), height, geometric
-        )
+        offset = math.hypot(state[X] - deck[0], state[Y] - deck[1])
+        if rangefinder_height is None:
+            return _Estimate(deck, offset, geometric, geometric)
+        correction = geometric - rangefinder_height
+        if abs(correction) > self.config.rangefinder_tolerance:  # not the deck below the gear
+            correction = 0.0
+        return _Estimate(deck, offset, rangefinder_height, geometric, correction)
 
     # ----------------------------------------------------------------- references
     def _reference(self, t, state, forecast, estimate):
@@ -607,7 +613,18 @@ class LandingMission:
         h, dh = self._profile.sample(tau)
         if self.mode is Mode.ABORT:
             return self._track(forecast, state, h, dh), None, None
-        return self._track(forecast, state, h, dh), forecast.z + c.gear_height, forecast.vz + dh
+        # From the final descent on, the gear's height is flown above the deck the rangefinder
+        # measures (the estimate's height), not above the forecast's: a forecast deck a few
+        # centimetres high would otherwise hold the UAV hovering above the real one.
+        correction = estimate.deck_correction if self._final_descent_started() else 0.0
+        deck_z = forecast.z + (c.gear_height + correction)
+        return self._track(forecast, state, h + correction, dh), deck_z, forecast.vz + dh
+
+    def _final_descent_started(self) -> bool:
+        """Whether the touchdown gate has opened in this attempt (LANDING FINAL or TOUCHDOWN)."""
+        return self.mode is Mode.TOUCHDOWN or (
+            self.mode is Mode.LANDING and self.phase is LandingPhase.FINAL
+        )
 
     # the profiles of the gear's height above the deck [m] (HeightProfile)
     def _wait_profile(self, height: float, target: float) -> HeightProfile:
