@@ -273,6 +273,9 @@ class _Estimate:
     # the deck's height under the gear as the rangefinder measures it minus the forecast's [m]
     # (geometric height - rangefinder height); 0 without a reading within rangefinder_tolerance
     deck_correction: float = 0.0
+    # a fresh rangefinder reading that disagrees with the geometric height by more than
+    # rangefinder_tolerance: the surface below the gear is not the deck
+    rangefinder_off_deck: bool = False
 
 
 @dataclass
@@ -399,14 +402,14 @@ class LandingMission:
             self._last_deck = estimate.deck_now
         if self._abort_requested:
             self._operator_abort(t, estimate)
-        self._transition(t, dt, state, forecast, age, estimate, rangefinder_height)
+        self._transition(t, dt, state, forecast, age, estimate)
         reference, deck_z, deck_vz = self._reference(t, state, forecast, estimate)
         return MissionOutput(
             reference, deck_z, deck_vz, self.mode, self.phase, tuple(self.events[first_event:])
         )
 
     # ----------------------------------------------------------------- transitions
-    def _transition(self, t, dt, state, forecast, age, estimate, rangefinder_height) -> None:
+    def _transition(self, t, dt, state, forecast, age, estimate) -> None:
         c = self.config
         acquired = forecast is not None and age <= c.acquire_max_age
         lost = forecast is None or age > c.abort_timeout
@@ -434,7 +437,7 @@ class LandingMission:
                 self._enter(Mode.LANDING, t)
                 self.phase = LandingPhase.DESCENT
         elif self.mode is Mode.LANDING:
-            self._landing(t, dt, state, forecast, age, estimate, rangefinder_height)
+            self._landing(t, dt, state, forecast, age, estimate)
         elif self.mode is Mode.TOUCHDOWN:  # keep pressing down until the gear rests on the deck
             self._profile = self._profile.advance(dt)
         elif self.mode is Mode.ABORT:
@@ -443,7 +446,7 @@ class LandingMission:
                 self._log(t, "climb_complete")
                 self._enter(Mode.FOLLOW if acquired else Mode.SEARCH, t)
 
-    def _landing(self, t, dt, state, forecast, age, estimate, rangefinder_height) -> None:
+    def _landing(self, t, dt, state, forecast, age, estimate) -> None:
         c = self.config
         if self._committed:
             self._profile = self._profile.advance(dt)
@@ -485,11 +488,7 @@ class LandingMission:
                 self._abort(
                     t, estimate, f"offset {estimate.offset:.2f} m above {c.final_abort_offset} m"
                 )
-            elif (
-                rangefinder_height is not None
-                and estimate.geometric_height is not None
-                and abs(rangefinder_height - estimate.geometric_height) > c.rangefinder_tolerance
-            ):
+            elif estimate.rangefinder_off_deck:
                 self._abort(t, estimate, "rangefinder does not see the deck")
             else:
                 self._check_touchdown(t, estimate)
@@ -590,8 +589,8 @@ class LandingMission:
         if rangefinder_height is None:
             return _Estimate(deck, offset, geometric, geometric)
         correction = geometric - rangefinder_height
-        if abs(correction) > self.config.rangefinder_tolerance:  # not the deck below the gear
-            correction = 0.0
+        if abs(correction) > self.config.rangefinder_tolerance:
+            return _Estimate(deck, offset, rangefinder_height, geometric, 0.0, True)
         return _Estimate(deck, offset, rangefinder_height, geometric, correction)
 
     # ----------------------------------------------------------------- references
