@@ -165,6 +165,9 @@ def test_engine_options_are_checked(tmp_path, capsys):
     assert "--workers" in capsys.readouterr().err
     assert main(["study", "safety", "--scheduler", "localhost", "--out", out]) == 2
     assert "--scheduler" in capsys.readouterr().err
+    assert main(["study", "chase", "--scheduler", "http://localhost:8786", "--out", out]) == 2
+    assert "unknown address scheme 'http'" in capsys.readouterr().err
+    assert not Path(out).exists()  # refused before any work
 
 
 # ------------------------------------------------------------------ real studies, real processes

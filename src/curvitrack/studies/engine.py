@@ -77,11 +77,22 @@ def sigint_as_flag() -> Iterator[threading.Event]:
 
 
 def check_workers(workers: int | None, scheduler: str | None) -> None:
-    """``--workers`` must be >= 1 and ``--scheduler`` a ``tcp://HOST:PORT``-style address."""
+    """``--workers`` must be >= 1 and ``--scheduler`` a ``tcp://HOST:PORT``-style address whose
+    scheme is one of Dask's communication backends (tcp, tls, ws, ...)."""
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be >= 1, got {workers}")
-    if scheduler is not None and not re.fullmatch(r"[a-z+]+://\S+", scheduler):
+    if scheduler is None:
+        return
+    if not re.fullmatch(r"[a-z+]+://\S+", scheduler):
         raise InputError(f"--scheduler: need an address like tcp://HOST:PORT, got {scheduler!r}")
+    from distributed.comm.registry import backends
+
+    scheme = scheduler.split("://", 1)[0]
+    if scheme not in backends:
+        raise InputError(
+            f"--scheduler: unknown address scheme {scheme!r} in {scheduler!r}; Dask knows "
+            f"{', '.join(sorted(backends))} (e.g. tcp://HOST:PORT)"
+        )
 
 
 class Engine:
