@@ -267,6 +267,26 @@ def test_horizons_are_bounded_before_any_work(tmp_path, capsys):
     assert not Path(out).exists()
 
 
+def test_simulated_durations_are_bounded_before_any_work(tmp_path, capsys):
+    """`simulate --duration 1e9` ran on for hours (4e10 vessel steps) before the bound."""
+    from curvitrack.configbase import build_config
+    from curvitrack.sim.chase_config import ChaseConfig
+    from curvitrack.sim.closed_loop import run_chase
+    from curvitrack.sim.world import simulate_vessel
+
+    out = tmp_path / "run"
+    for extra in ([], ["--uav"]):
+        argv = ["simulate", "--scenario", "figure8", "--speed", "1", "--duration", "1e9"]
+        code = main([*argv, *extra, "--out", str(out)])
+        one_line_error(capsys, code, "--duration", "longer than the longest run, 36000 s")
+        assert not out.exists()
+    with pytest.raises(InputError, match="vessel_sim.max_duration"):
+        simulate_vessel("figure8", "wamv", 1.0, 1e9, 0)
+    config = build_config(ChaseConfig, {"duration": 1e9}, "test")
+    with pytest.raises(InputError, match="longer than the longest run"):
+        run_chase(config, "curvitrack", 0)
+
+
 def test_the_output_size_is_bounded(tmp_path, capsys, monkeypatch):
     from curvitrack.cli import predictor_options
 

@@ -125,10 +125,15 @@ def simulate(
     from curvitrack.io.sensor_logs import sensor_file_name
     from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS
     from curvitrack.sim.sensors import SENSOR_NAMES
+    from curvitrack.sim.world import VesselSimConfig, check_duration
 
     rung = resolve_conditions(conditions_name, sea_state)
     require_finite("--speed", speed, positive=True)
     require_finite("--duration", duration, positive=True)
+    try:
+        check_duration(duration, VesselSimConfig())
+    except InputError as error:
+        raise InputError(f"--duration: {error}") from None
     if seed < 0:
         raise InputError(f"--seed must be >= 0, got {seed}")
     names = _names(sensor_names)

@@ -28,7 +28,7 @@ from curvitrack.sim.real_world import (
 )
 from curvitrack.sim.sensor_config import AprilTagConfig, GnssConfig, ImuConfig, UvdarConfig
 from curvitrack.sim.vessel_presets import VESSEL_PRESETS, vessel_preset
-from curvitrack.sim.world import VesselSimConfig, check_speed
+from curvitrack.sim.world import VesselSimConfig, check_duration, check_speed
 
 #: the extra scenario of the closed loop: a straight line along +x (waypoints_path, no turns).
 STRAIGHT = "straight"
@@ -127,12 +127,14 @@ class ChaseConfig(AutopilotSettings):
 def check_chase(config: ChaseConfig) -> None:
     """Raise :class:`InputError` for a chase the vehicles cannot fly, before anything runs.
 
-    Checks: the vessel preset can hold ``speed`` on paths; the UAV's horizontal speed bound
+    Checks: the duration is at most the longest run (``vessel_sim.max_duration``); the vessel
+    preset can hold ``speed`` on paths; the UAV's horizontal speed bound
     (the MPC constraint set) exceeds the vessel's speed, else it cannot keep up; the mission is
     feasible for the UAV and its camera (:func:`check_feasible`: speeds, the marker in the camera's
     range from the follow and search heights, the gate offset in the footprint); the mission's
     deck size is the vessel's deck.
     """
+    check_duration(config.duration, config.vessel_sim)
     if config.scenario in REAL_WORLD_SCENARIOS:
         real = RealWorldConfig(vessel_sim=config.vessel_sim)
         check_real_world_speed(config.scenario, config.speed, real)

@@ -46,6 +46,13 @@ class VesselSimConfig(Config):
         gt=0,
         description="autopilot update period [s] (20 Hz); updates happen on whole steps",
     )
+    max_duration: float = Field(
+        default=36000.0,
+        gt=0,
+        description="longest run [s]: 10 h. The run is held in memory and a `simulate` folder "
+        "takes ~24 kB of CSV per simulated second (~0.9 GB for 10 h); `simulate --duration 1e9` "
+        "ran on for hours (4e10 steps) before this bound",
+    )
     turn_speed_margin: float = Field(
         default=0.9,
         gt=0,
@@ -62,6 +69,17 @@ class VesselSimConfig(Config):
         default_factory=DisturbanceConfig,
         description="wind, current and planar wave forces on the hull (all off by default)",
     )
+
+
+def check_duration(duration: float, config: VesselSimConfig) -> float:
+    """Validate a run's simulated time [s]: finite, > 0 and at most ``config.max_duration``."""
+    duration = require_finite("duration", duration, positive=True)
+    if duration > config.max_duration:
+        raise InputError(
+            f"duration {duration:g} s is longer than the longest run, {config.max_duration:g} s "
+            "(vessel_sim.max_duration)"
+        )
+    return duration
 
 
 def reachable_speed(vessel: VesselParams, config: VesselSimConfig) -> float:
@@ -263,7 +281,7 @@ def simulate_on_path(
     """
     config = config or VesselSimConfig()
     waves_config = sea_state_config(sea_state)
-    duration = require_finite("duration", duration, positive=True)
+    duration = check_duration(duration, config)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise InputError(f"seed must be an integer, got {seed!r}")
     waves = WaveField(waves_config, int(seed))
