@@ -280,7 +280,7 @@ def test_simulated_durations_are_bounded_before_any_work(tmp_path, capsys):
         code = main([*argv, *extra, "--out", str(out)])
         one_line_error(capsys, code, "--duration", "longer than the longest run, 36000 s")
         assert not out.exists()
-    with pytest.raises(InputError, match="vessel_sim.max_duration"):
+    with pytest.raises(InputError, match=r"vessel_sim\.max_duration"):
         simulate_vessel("figure8", "wamv", 1.0, 1e9, 0)
     config = build_config(ChaseConfig, {"duration": 1e9}, "test")
     with pytest.raises(InputError, match="longer than the longest run"):
