@@ -415,3 +415,25 @@ def test_sigint_stops_the_chase_study_at_once(tmp_path):
             break
         time.sleep(0.1)
     assert not [pid for pid in workers if _running(pid)]
+
+
+def test_study_heave_checks_every_run_before_its_table(tmp_path, capsys):
+    run, empty = tmp_path / "run", tmp_path / "empty"
+    empty.mkdir()
+    argv = ["simulate", "--scenario", "figure8", "--speed", "1", "--duration", "30"]
+    assert main([*argv, "--sensors", "apriltag", "--out", str(run)]) == 0
+    capsys.readouterr()
+    assert main(["study", "heave", str(run), "--warmup", "20"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].startswith("run") and "heave" in {line.split()[1] for line in table[1:]}
+    for extra, needle in (
+        ([str(empty)], "empty/truth.csv: pose log file not found"),
+        (["--sensor", "gps"], "unknown sensor 'gps'"),
+        (["--warmup", "-1"], "--warmup must be >= 0"),
+    ):
+        code = main(["study", "heave", str(run), *extra])
+        captured = capsys.readouterr()
+        assert captured.out == ""  # no half table before the error
+        capsys_err = captured.err.strip()
+        assert code == 2 and capsys_err.startswith("error: ") and needle in capsys_err
+        assert len(capsys_err.splitlines()) == 1

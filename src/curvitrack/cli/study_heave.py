@@ -32,18 +32,20 @@ def heave(
     `heave_predictor = false`.
     """
     from curvitrack.cli.predictor_options import parse_horizon_option
-    from curvitrack.configbase import load_config
+    from curvitrack.configbase import load_config, require_finite
     from curvitrack.io.poselog import read_pose_log
     from curvitrack.io.sensor_logs import sensor_file_name
     from curvitrack.prediction.config import HeaveConfig
     from curvitrack.studies.heave_forecast import score_heave_forecasts
 
     taus = parse_horizon_option(horizons)
+    require_finite("--warmup", warmup, non_negative=True)
     config = HeaveConfig() if config_path is None else load_config(HeaveConfig, config_path)
+    pose_file = sensor_file_name(sensor)
+    # every run's logs read before the table starts: a bad one is an error without a half table
+    logs = [(run, read_pose_log(run / "truth.csv"), read_pose_log(run / pose_file)) for run in runs]
     click.echo(f"{'run':28s} {'forecast':14s} " + " ".join(f"z@{h:g}s vz@{h:g}s" for h in taus))
-    for run in runs:
-        truth = read_pose_log(run / "truth.csv")
-        poses = read_pose_log(run / sensor_file_name(sensor))
+    for run, truth, poses in logs:
         scores = score_heave_forecasts(truth, poses, {"heave": config}, taus, warmup=warmup)
         for name, errors in scores.items():
             cells = " ".join(
