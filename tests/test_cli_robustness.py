@@ -346,6 +346,13 @@ def test_empty_method_lists_are_errors(capsys, tmp_path):
     one_line_error(capsys, main(["tune", "--methods", ""]), "--methods", "at least one")
 
 
+def test_tune_checks_its_engine_options_before_simulating_the_family(capsys):
+    one_line_error(capsys, main(["tune", "--workers", "0"]), "--workers must be >= 1")
+    one_line_error(capsys, main(["tune", "--scheduler", "http://x:1"]), "unknown address scheme")
+    code = main(["tune", "--on", "wamv", "--workers", "2"])
+    one_line_error(capsys, code, "--workers and --scheduler need --on family")
+
+
 def test_nothing_to_score_is_an_error_not_a_zero_mean(tmp_path, capsys):
     log = pose_log(tmp_path / "log.csv", n=40)  # 3.9 s
     code = main(["evaluate", str(log), "--methods", "lkf12", "--warmup", "10"])

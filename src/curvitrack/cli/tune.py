@@ -38,7 +38,19 @@ import click
     show_default=True,
     help="Simulated seconds per tuning case.",
 )
-@click.option("--workers", type=int, default=2, show_default=True, help="Parallel processes.")
+@click.option(
+    "--workers",
+    type=int,
+    default=None,
+    help="--on family: local worker processes (a Dask LocalCluster; default: the core count); "
+    "1 runs in this process.",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="tcp://HOST:PORT",
+    help="--on family: run on this running Dask cluster instead of local workers.",
+)
 @click.option(
     "--out",
     type=click.Path(dir_okay=False, path_type=Path),
@@ -50,7 +62,8 @@ def tune(
     cases: str,
     budget: int,
     duration: float,
-    workers: int,
+    workers: int | None,
+    scheduler: str | None,
     out: Path | None,
     as_json: bool,
 ) -> None:
@@ -62,15 +75,19 @@ def tune(
     from curvitrack.configbase import require_finite
     from curvitrack.errors import InputError
     from curvitrack.io.files import check_output_file, write_text
+    from curvitrack.studies.engine import check_workers
 
     names = list(dict.fromkeys(name.strip() for name in methods.split(",") if name.strip()))
     if not names:
         raise InputError("--methods: give at least one method")
     duration = require_finite("--duration", duration, positive=True)
+    check_workers(workers, scheduler)
+    if cases != "family" and (workers is not None or scheduler is not None):
+        raise InputError("--workers and --scheduler need --on family (--on wamv runs in-process)")
     if out is not None:
         check_output_file(out)
     if cases == "family":
-        results = _tune_family(names, budget, duration, workers, as_json)
+        results = _tune_family(names, budget, duration, workers, scheduler, as_json)
     else:
         results = _tune_wamv(names, budget, duration)
     for name, r in results.items():
@@ -89,7 +106,9 @@ def tune(
         click.echo(json.dumps(results, indent=2))
 
 
-def _tune_family(names, budget: int, duration: float, workers: int, quiet: bool) -> dict:
+def _tune_family(
+    names, budget: int, duration: float, workers: int | None, scheduler: str | None, quiet: bool
+) -> dict:
     from curvitrack.configbase import build_config
     from curvitrack.studies.generalization import GeneralizationSettings, tune_on_family
 
@@ -97,7 +116,7 @@ def _tune_family(names, budget: int, duration: float, workers: int, quiet: bool)
         GeneralizationSettings, {"duration": duration, "budget": budget}, source="tune options"
     )
     say = None if quiet else (lambda line: click.echo(line, err=True))
-    tuned = tune_on_family(settings, names, workers=workers, progress=say)
+    tuned = tune_on_family(settings, names, workers=workers, scheduler=scheduler, progress=say)
     return {
         name: {"parameters": best, "objective_m": cost, "default_objective_m": default}
         for name, (best, default, cost) in tuned.items()

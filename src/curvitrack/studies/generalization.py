@@ -337,9 +337,11 @@ def tune_on_family(
     methods: Sequence[str] = tuple(STUDY_METHODS),
     *,
     workers: int | None = 1,
+    scheduler: str | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, tuple[dict[str, float], float, float]]:
-    """The one tuning procedure on every vessel of the family (the defaults' tuning).
+    """The one tuning procedure on every vessel of the family (the defaults' tuning), its runs
+    on ``workers`` local processes or the Dask cluster at ``scheduler``.
 
     Returns per study method its best parameters and the objective [m] of the defaults and of
     the best (sum over the cases of the 1 s and 2 s mean xy errors).
@@ -353,7 +355,7 @@ def tune_on_family(
     by_vessel, cases = simulate_family(settings, vessels, say)
     names = [name for v in vessels for name in by_vessel[v]]
     results = {}
-    with _evaluator(cases, settings, workers) as evaluator:
+    with _evaluator(cases, settings, workers, scheduler) as evaluator:
         for key in methods:
             say(f"tuning {key} on {len(names)} cases of {len(vessels)} vessels")
             best, _, default_cost, best_cost = _tune(
