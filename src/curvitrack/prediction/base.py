@@ -98,6 +98,8 @@ class Predictor(ABC, Generic[ConfigT]):
 
     #: Name used on the command line and in tables.
     method: ClassVar[str]
+    #: The config class (fields with defaults), what ``make_predictor`` builds by name.
+    config_class: ClassVar[type[FilterConfig]]
 
     def __init__(self, config: ConfigT) -> None:
         self.config: ConfigT = config

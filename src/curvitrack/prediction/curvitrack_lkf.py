@@ -91,6 +91,7 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
     """
 
     method = "curvitrack"
+    config_class = CurviTrackConfig
     positional = 4
     pose_rows = (0, 1, 2, 3)
 

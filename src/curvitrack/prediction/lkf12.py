@@ -22,6 +22,7 @@ class Lkf12(LinearPredictor[Lkf12Config]):
     """The 12-state constant-velocity LKF baseline."""
 
     method = "lkf12"
+    config_class = Lkf12Config
     positional = 6
     pose_rows = (0, 1, 2, 5)
     imu_rows = (3, 4, 5, 9, 10, 11)

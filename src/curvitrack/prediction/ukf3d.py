@@ -56,6 +56,7 @@ class Ukf3d(Predictor[Ukf3dConfig]):
     """The 3D UKF baseline on a Fossen 3-DOF vessel model plus heave / roll / pitch."""
 
     method = "ukf3d"
+    config_class = Ukf3dConfig
 
     def __init__(self, config: Ukf3dConfig | None = None) -> None:
         super().__init__(config or Ukf3dConfig())

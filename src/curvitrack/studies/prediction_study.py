@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from curvitrack.prediction.registry import METHODS
+from curvitrack.prediction.registry import BUILT_IN
 from curvitrack.studies.engine import Attempt, Engine, engine_for
 from curvitrack.studies.prediction_cases import Case, CaseSettings, run_case, simulate_case
 from curvitrack.studies.prediction_metrics import ErrorStats, PredictionRun, error_stats, xy_errors
@@ -78,7 +78,7 @@ def run_prediction_study(
     settings: CaseSettings | None = None,
     horizons: tuple[float, ...] = (1.0, 2.0),
     seed: int = EVALUATION_SEED,
-    methods: tuple[str, ...] = tuple(METHODS),
+    methods: tuple[str, ...] = BUILT_IN,
     overrides: dict[str, dict] | None = None,
     *,
     engine: Engine | None = None,

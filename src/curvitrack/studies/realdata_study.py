@@ -25,7 +25,7 @@ from curvitrack.errors import InputError
 from curvitrack.geometry import angle_difference
 from curvitrack.io.poselog import PoseLog, read_pose_log
 from curvitrack.prediction.config import MeasurementNoise, PoseNoise
-from curvitrack.prediction.registry import METHODS, make_predictor, method_config
+from curvitrack.prediction.registry import BUILT_IN, make_predictor, method_config
 from curvitrack.prediction.streams import pose_measurements
 from curvitrack.studies.prediction_metrics import ErrorStats, evaluate
 
@@ -167,7 +167,7 @@ def run_realdata_study(
     horizons,
     warmup_s: float,
     every_s: float = 0.0,
-    methods=tuple(METHODS),
+    methods=BUILT_IN,
     overrides: dict[str, dict] | None = None,
 ) -> dict[str, dict]:
     """log name -> {"sideslip": Sideslip, "stats": method -> horizon -> ErrorStats}.
