@@ -3,7 +3,9 @@ refusal of a changed configuration, a killed client or worker, a hand-started cl
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -223,6 +225,41 @@ def test_a_client_killed_mid_study_resumes_to_the_uninterrupted_result(reference
         assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     assert main(_chase(out, config, "--workers", "1")) == 0
     _same_tables(expected, out)
+
+
+def test_another_method_extends_a_stored_study_running_only_its_attempts(
+    reference, tmp_path, monkeypatch
+):
+    """Also a store of the older layout, which kept ``methods`` in its configuration."""
+    from curvitrack.studies import chase_study
+
+    config, expected = reference
+    out = tmp_path / "out"
+    shutil.copytree(expected, out)
+    with sqlite3.connect(out / "study.sqlite") as db:
+        (text,) = db.execute("SELECT value FROM meta WHERE name = 'config'").fetchone()
+        older = json.loads(text) | {"methods": ["curvitrack"]}
+        db.execute("UPDATE meta SET value = ? WHERE name = 'config'", (json.dumps(older),))
+        stored = db.execute("SELECT key, payload FROM attempts ORDER BY key").fetchall()
+    ran = []
+    real = chase_study.run_attempt
+
+    def counted(study, method, index, keep_run=False):
+        ran.append((method, index))
+        return real(study, method, index, keep_run)
+
+    monkeypatch.setattr(chase_study, "run_attempt", counted)
+    both = tmp_path / "both.toml"
+    both.write_text(config.read_text().replace('["curvitrack"]', '["curvitrack", "lkf12"]'))
+    assert main(_chase(out, both, "--workers", "1")) == 0
+    assert ran == [("lkf12", 0), ("lkf12", 1)]  # CurviTrack's stored attempts did not run
+    with sqlite3.connect(out / "study.sqlite") as db:
+        now = dict(db.execute("SELECT key, payload FROM attempts").fetchall())
+    assert all(now[key] == payload for key, payload in stored)
+    added = ["3ms/0000000/lkf12", "3ms/0000001/lkf12"]
+    assert sorted(now) == sorted([*(key for key, _ in stored), *added])
+    table = (out / "table.md").read_text()
+    assert "curvitrack" in table and "lkf12" in table
 
 
 def test_a_changed_study_on_the_same_out_is_refused(reference, capsys):

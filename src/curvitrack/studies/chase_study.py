@@ -350,12 +350,10 @@ def check_study(config: ChaseStudyConfig) -> None:
         check_chase(config.chase_config(config.landing_window[1], method))
 
 
-def study_fields(config: ChaseStudyConfig) -> dict:
-    """The configuration the store keeps: everything but the number of attempts (attempt i is
-    the same whatever their number, so a study can be extended on the same --out)."""
-    fields = config.model_dump(mode="json")
-    del fields["attempts"]
-    return fields
+#: the fields that only set which attempts a study runs (the store's ``extent``): attempt i of
+#: a method is the same whatever the number of attempts and whichever other methods run, so a
+#: study is extended on the same --out with more attempts or another method (a plugin's too)
+STUDY_EXTENT = ("attempts", "methods")
 
 
 def attempt_key(speed: float, index: int, method: str) -> str:
@@ -422,7 +420,9 @@ def run_chase_study(
     attempts = attempts_of(config, example_index)
     with (
         engine_for(engine, workers, scheduler) as runner,
-        open_store(out, study_fields(config), restart=restart) as store,
+        open_store(
+            out, config.model_dump(mode="json"), restart=restart, extent=STUDY_EXTENT
+        ) as store,
     ):
         payloads = runner.run(
             attempts,

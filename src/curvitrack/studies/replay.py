@@ -23,6 +23,7 @@ from curvitrack.errors import InputError
 from curvitrack.sim.chase_log import ChaseResult
 from curvitrack.studies.chase_study import (
     OFF_DECK,
+    STUDY_EXTENT,
     AttemptRecord,
     ChaseStudyConfig,
     attempt_key,
@@ -72,19 +73,21 @@ class Replay:
 
 
 def study_class(stored: Mapping[str, Any], source: str) -> type[ChaseStudyConfig]:
-    """The configuration class of the study whose stored fields (all but ``attempts``) are
+    """The configuration class of the study whose stored fields (all but the extent fields,
+    :data:`~curvitrack.studies.chase_study.STUDY_EXTENT`, which older stores kept in part) are
     ``stored``; an InputError when it is not a chase-type study of this curvitrack version."""
 
     def fields(study: type[ChaseStudyConfig]) -> set[str]:
-        return set(study.model_fields) - {"attempts"}
+        return set(study.model_fields) - set(STUDY_EXTENT)
 
+    names = set(stored) - set(STUDY_EXTENT)
     for study in _STUDIES:
-        if set(stored) == fields(study):
+        if names == fields(study):
             return study
-    closest = min(_STUDIES, key=lambda study: len(fields(study) ^ set(stored)))
-    if len(fields(closest) & set(stored)) < len(fields(closest)) // 2:
+    closest = min(_STUDIES, key=lambda study: len(fields(study) ^ names))
+    if len(fields(closest) & names) < len(fields(closest)) // 2:
         raise InputError(f"{source}: not a chase or safety study (only theirs can be replayed)")
-    missing, unknown = sorted(fields(closest) - set(stored)), sorted(set(stored) - fields(closest))
+    missing, unknown = sorted(fields(closest) - names), sorted(names - fields(closest))
     raise InputError(
         f"{source}: a {closest.__name__} of another curvitrack version (missing fields "
         f"{missing or 'none'}, unknown fields {unknown or 'none'}); replay it with that version"

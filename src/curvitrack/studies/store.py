@@ -15,8 +15,11 @@ from, so a resumed study gives bitwise the same tables as an uninterrupted one).
 
 The ``meta`` table holds the study's configuration as JSON. Opening a store whose configuration
 differs is refused naming the first changed field, unless ``restart`` (the old store is removed).
-Fields that only set the study's extent (e.g. the number of attempts: attempt i does not depend
-on how many there are) are left out of the stored configuration by the caller.
+Fields that only set the study's extent, i.e. which attempts it runs but not what any attempt
+computes (the number of attempts: attempt i does not depend on how many there are; the methods:
+attempt i of one method does not depend on the others), are named by the caller (``extent``):
+they are left out of the stored configuration and ignored in a stored one (older stores kept
+``methods``), so a study is extended on the same folder with more attempts or another method.
 """
 
 from __future__ import annotations
@@ -164,13 +167,14 @@ class StudyStore:
         row = self._db.execute("SELECT value FROM meta WHERE name = 'config'").fetchone()
         return None if row is None else json.loads(row[0])
 
-    def _claim(self, config: Mapping[str, Any]) -> None:
+    def _claim(self, config: Mapping[str, Any], extent: frozenset[str]) -> None:
         stored = self.stored_config()
         if stored is None:
             text = json.dumps(config, sort_keys=True, default=str)
             self._db.execute("INSERT INTO meta VALUES ('config', ?)", (text,))
             return
-        changed = changed_field(stored, config)
+        kept = {name: value for name, value in stored.items() if name not in extent}
+        changed = changed_field(kept, config)
         if changed is not None:
             raise InputError(
                 f"{self.path}: the study stored here has another configuration: {changed}; "
@@ -180,11 +184,18 @@ class StudyStore:
 
 @contextlib.contextmanager
 def open_store(
-    folder: str | Path | None, config: Mapping[str, Any], *, restart: bool = False
+    folder: str | Path | None,
+    config: Mapping[str, Any],
+    *,
+    restart: bool = False,
+    extent: Iterable[str] = (),
 ) -> Iterator[StudyStore]:
-    """Open (create) ``folder/study.sqlite`` for ``config``; see the module docstring.
-    ``folder=None``: a store in a temporary folder, removed afterwards (a study run as a library
-    call without an output folder)."""
+    """Open (create) ``folder/study.sqlite`` for ``config``, whose top-level fields ``extent``
+    are not part of the study's identity (module docstring). ``folder=None``: a store in a
+    temporary folder, removed afterwards (a study run as a library call without an output
+    folder)."""
+    ignored = frozenset(extent)
+    config = {name: value for name, value in config.items() if name not in ignored}
     if folder is None:
         with tempfile.TemporaryDirectory(prefix="curvitrack-study-") as temporary:
             with open_store(temporary, config) as store:
@@ -200,7 +211,7 @@ def open_store(
     except (OSError, sqlite3.Error) as error:
         raise InputError(f"{path}: cannot open the study store: {error}") from None
     try:
-        store._claim(config)
+        store._claim(config, ignored)
         yield store
     finally:
         store.close()
