@@ -529,6 +529,37 @@ def test_a_marker_lost_in_the_final_descent_stops_it_above_the_commit_height():
         np.testing.assert_allclose(deck_vz, deck.forecast(t).vz, atol=1e-12)
 
 
+def test_a_touchdown_after_a_held_final_descent_presses_the_gear_down():
+    """The marker lost just above the commit height holds the final descent; the UAV sinks its
+    stopping distance onto the deck and the touchdown is declared. TOUCHDOWN must then press the
+    gear down from where it is, not keep the hold height (vrx campaign attempt 1684: the UAV
+    hovered 3-10 cm above the deck until it drifted off its edge)."""
+    mission, deck = new_mission(), StraightDeck()
+    c = mission.config
+    sink_speed = 1.0  # [m/s]: faster than the profile's 0.7, onto the deck within the 0.5 s
+    mission.start_landing()
+    t, out, lost_at, sinking = 0.0, None, None, None
+    while t <= 14.0 and mission.mode is not Mode.TOUCHDOWN:
+        state = perfect_tracker(t, out)
+        gear_height = state[Z] - c.gear_height - float(deck.position(t)[2])
+        if lost_at is None and out is not None and out.phase is LandingPhase.FINAL:
+            if gear_height < c.final_commit_height + 0.15:  # lost before the commit height
+                lost_at, sinking = t, state[Z]
+        if lost_at is not None:  # the UAV's inertia carries it on down, onto the deck
+            state[Z] = sinking - sink_speed * (t - lost_at)
+            state[VZ] = -sink_speed
+            gear_height = state[Z] - c.gear_height - float(deck.position(t)[2])
+        seen = t if lost_at is None else lost_at
+        out = mission.step(t, state, deck.forecast(t), seen, max(gear_height, 0.0))
+        t += TICK
+    assert lost_at is not None and mission.mode is Mode.TOUCHDOWN
+    assert not any(e.kind == "abort" for e in mission.events)
+    assert t - TICK - lost_at > c.gate_marker_age  # the final descent was held: marker lost
+    held = out.reference[:, Z] - deck.forecast(t - TICK).z - c.gear_height
+    assert held[0] <= gear_height + 1e-9  # down from where the gear is, not the hold height
+    assert held[-1] == pytest.approx(-c.touchdown_press)  # and pressing below the deck
+
+
 def test_the_commit_height_counts_the_uav_not_the_reference_leading_it():
     """A UAV lagging 0.25 m behind its descending reference is not committed when the reference
     passes the commit height: a marker lost then holds it where it is and the 0.5 s rule aborts."""

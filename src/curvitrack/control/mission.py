@@ -508,6 +508,10 @@ class LandingMission:
             self._landing_requested = False
             self._log(t, "touchdown", f"offset {estimate.offset:.2f} m")
             self._enter(Mode.TOUCHDOWN, t)
+            # press down from where the gear is: a final descent held for a lost marker left a
+            # hold profile above the deck, which TOUCHDOWN would otherwise keep (the UAV hovered
+            # a few centimetres above the deck until it drifted off; docs/mission.md)
+            self._profile = self._final_profile(min(self._profile.height, estimate.height))
 
     def gate_refusal(
         self,
