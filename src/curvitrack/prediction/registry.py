@@ -34,8 +34,10 @@ from curvitrack.prediction.ukf3d import Ukf3d
 #: the entry-point group through which installed packages add predictors (module docstring)
 ENTRY_POINT_GROUP = "curvitrack.predictors"
 
+#: the built-in predictor classes, in table order
+_BUILT_IN_CLASSES: tuple[type[Predictor], ...] = (CurviTrack, Lkf12, Ukf3d)
 #: the built-in methods, in table order: the studies' defaults
-BUILT_IN: tuple[str, ...] = tuple(cls.method for cls in (CurviTrack, Lkf12, Ukf3d))
+BUILT_IN: tuple[str, ...] = tuple(cls.method for cls in _BUILT_IN_CLASSES)
 
 
 def _entry(predictor_class: object, name: str) -> tuple[type[Predictor], type[FilterConfig]]:
@@ -63,7 +65,7 @@ def _entry(predictor_class: object, name: str) -> tuple[type[Predictor], type[Fi
 
 def _registered() -> dict[str, tuple[type[Predictor], type[FilterConfig]]]:
     """The built-ins, then every installed plugin that loads and follows the rules."""
-    methods = {cls.method: _entry(cls, cls.method) for cls in (CurviTrack, Lkf12, Ukf3d)}
+    methods = {cls.method: _entry(cls, cls.method) for cls in _BUILT_IN_CLASSES}
     for point in entry_points(group=ENTRY_POINT_GROUP):
         if point.name in methods:
             warnings.warn(
