@@ -169,6 +169,9 @@ def test_engine_options_are_checked(tmp_path, capsys):
     assert "--scheduler" in capsys.readouterr().err
     assert main(["study", "chase", "--scheduler", "http://localhost:8786", "--out", out]) == 2
     assert "unknown address scheme 'http'" in capsys.readouterr().err
+    for study in ("chase", "safety"):
+        assert main(["study", study, "--methods", "curvitrack,nope", "--out", out]) == 2
+        assert "--methods: unknown method 'nope'" in capsys.readouterr().err
     assert not Path(out).exists()  # refused before any work
 
 
@@ -249,9 +252,8 @@ def test_another_method_extends_a_stored_study_running_only_its_attempts(
         return real(study, method, index, keep_run)
 
     monkeypatch.setattr(chase_study, "run_attempt", counted)
-    both = tmp_path / "both.toml"
-    both.write_text(config.read_text().replace('["curvitrack"]', '["curvitrack", "lkf12"]'))
-    assert main(_chase(out, both, "--workers", "1")) == 0
+    # --methods overrides the settings file's methods (["curvitrack"])
+    assert main(_chase(out, config, "--workers", "1", "--methods", "curvitrack,lkf12")) == 0
     assert ran == [("lkf12", 0), ("lkf12", 1)]  # CurviTrack's stored attempts did not run
     with sqlite3.connect(out / "study.sqlite") as db:
         now = dict(db.execute("SELECT key, payload FROM attempts").fetchall())

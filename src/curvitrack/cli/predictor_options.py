@@ -85,7 +85,10 @@ def parse_methods_option(text: str, option: str = "--methods") -> list[str]:
     """Comma-separated predictor names, each known; at least one."""
     from curvitrack.prediction.registry import METHODS, check_method
 
-    names = [check_method(name.strip()) for name in text.split(",") if name.strip()]
+    try:
+        names = [check_method(name.strip()) for name in text.split(",") if name.strip()]
+    except InputError as error:
+        raise InputError(f"{option}: {error}") from None
     if not names:
         raise InputError(f"{option}: give at least one method of {', '.join(METHODS)}")
     return list(dict.fromkeys(names))

@@ -9,7 +9,7 @@ from typing import TypedDict
 import click
 
 from curvitrack.cli.conditions_option import conditions_option
-from curvitrack.cli.study_options import config_file_option, engine_options
+from curvitrack.cli.study_options import config_file_option, engine_options, methods_option
 
 
 class _EngineOptions(TypedDict):
@@ -43,6 +43,7 @@ def _parse_speeds(
 )
 @click.option("--attempts", type=int, default=50, show_default=True, help="Attempts per method.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Base seed (attempt i: +i).")
+@methods_option
 @click.option("--vessel", default="fast", show_default=True, help="Vessel preset.")
 @click.option("--speed", type=float, default=3.0, show_default=True, help="Vessel speed [m/s].")
 @click.option(
@@ -95,6 +96,7 @@ def chase(
     out: Path,
     attempts: int,
     seed: int,
+    methods: list[str] | None,
     vessel: str,
     speed: float,
     speeds: tuple[float, ...] | None,
@@ -143,6 +145,7 @@ def chase(
         "sea_state": {"sea_state": sea_state},
         "lkf_sensors": {"baseline_sensors": lkf_sensors},
         "start": {"uav_start": start},
+        "methods": {} if methods is None else {"methods": methods},
     }
     defaults: dict = {}
     given: dict = {}

@@ -21,6 +21,25 @@ def config_file_option(what: str) -> Callable[..., Any]:
     )
 
 
+def methods_option(command: Callable[..., Any]) -> Callable[..., Any]:
+    """``--methods A,B``: the predictors a study compares (built-ins and installed plugins),
+    checked by name; ``None`` when not given (the settings file's or the study's default)."""
+
+    def parse(ctx: click.Context, param: click.Parameter, value: str | None) -> list[str] | None:
+        from curvitrack.cli.predictor_options import parse_methods_option
+
+        return None if value is None else parse_methods_option(value)
+
+    return click.option(
+        "--methods",
+        default=None,
+        callback=parse,
+        help="Comma-separated predictors to compare (built-ins or installed plugins) [default: "
+        "curvitrack,lkf12]. A method's attempts do not depend on the others', so another method "
+        "on the same --out runs only its own attempts.",
+    )(command)
+
+
 def engine_options(command: Callable[..., Any]) -> Callable[..., Any]:
     """Add ``--workers``, ``--scheduler`` and ``--restart`` (docs/studies.md, "Study engine")."""
     options = (

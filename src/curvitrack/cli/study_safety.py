@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from curvitrack.cli.conditions_option import conditions_option_with
-from curvitrack.cli.study_options import config_file_option, engine_options
+from curvitrack.cli.study_options import config_file_option, engine_options, methods_option
 
 
 @click.command()
@@ -21,6 +21,7 @@ from curvitrack.cli.study_options import config_file_option, engine_options
 )
 @click.option("--attempts", type=int, default=None, help="Attempts per method [default: 3000].")
 @click.option("--seed", type=int, default=None, help="Base seed (attempt i: +i) [default: 0].")
+@methods_option
 @config_file_option(
     "campaign settings (the fields of SafetyConfig: the chase study's, e.g. speed, sea_state, "
     "methods)"
@@ -33,6 +34,7 @@ def safety(
     out: Path,
     attempts: int | None,
     seed: int | None,
+    methods: list[str] | None,
     config_file: Path | None,
     conditions_name: str,
     as_json: bool,
@@ -61,7 +63,11 @@ def safety(
     check_workers(workers, scheduler)
     check_output_folder(out)
     rung = chase_values(conditions(conditions_name))
-    given = {k: v for k, v in {"attempts": attempts, "seed": seed}.items() if v is not None}
+    given = {
+        k: v
+        for k, v in {"attempts": attempts, "seed": seed, "methods": methods}.items()
+        if v is not None
+    }
     from_file = read_toml(config_file) if config_file is not None else {}
     source = f"{config_file} and campaign options" if config_file else "campaign options"
     values = merge_values(merge_values(rung, from_file), given)
