@@ -42,9 +42,7 @@ def fails(scale: float, seed: int) -> np.ndarray:
 
 def attempts(function=draw) -> list[Attempt]:
     # costs out of attempt order: the cluster runs them in another order than the attempts'
-    return [
-        Attempt(f"{i:03d}", function, (i,), seed=i, method="m", cost=i % 3) for i in range(8)
-    ]
+    return [Attempt(f"{i:03d}", function, (i,), seed=i, method="m", cost=i % 3) for i in range(8)]
 
 
 def test_a_cluster_gets_the_costliest_attempts_of_each_block_first_ties_in_their_order():
@@ -332,3 +330,32 @@ def test_the_safety_campaign_reports_rates_bounds_and_distributions(reference, t
     chase = report["config"]["chase"]
     assert chase["vessel_sim"]["disturbances"]["wind"]["mean_speed"] == 5.0
     assert chase["localisation"]["position_sigma"] == 0.2
+
+
+def test_a_report_of_the_stored_attempts_is_the_report_of_their_prefix(reference, tmp_path, capsys):
+    """--report runs nothing: a finished campaign's report is its own; with attempt 1 missing
+    (still running, say), it is the report of the one-attempt campaign before the gap."""
+    config, _ = reference
+    out, shorter = tmp_path / "campaign", tmp_path / "shorter"
+    run = ["study", "safety", "--workers", "1", "--no-progress", "--config", str(config)]
+    assert main([*run, "--attempts", "3", "--out", str(out)]) == 0
+    finished = {name: (out / name).read_bytes() for name in ("safety.json", "attempts.csv")}
+    capsys.readouterr()
+    assert main(["study", "safety", "--report", "--out", str(out)]) == 0
+    assert "curvitrack 3 of 3 stored" in capsys.readouterr().err
+    for name, content in finished.items():
+        assert (out / name).read_bytes() == content, name
+
+    assert main([*run, "--attempts", "1", "--out", str(shorter)]) == 0
+    with sqlite3.connect(out / "study.sqlite") as db:
+        db.execute("DELETE FROM attempts WHERE key = '4ms/0000001/curvitrack'")
+    capsys.readouterr()
+    assert main(["study", "safety", "--report", "--out", str(out)]) == 0
+    assert "curvitrack 1 of 2 stored" in capsys.readouterr().err
+    for name in ("safety.json", "attempts.csv"):
+        assert (out / name).read_bytes() == (shorter / name).read_bytes(), name
+
+    for refused in (["--seed", "1"], ["--workers", "2"], ["--methods", "lkf12"]):
+        assert main(["study", "safety", "--report", "--out", str(out), *refused]) == 2
+    err = capsys.readouterr().err
+    assert "drop --seed" in err and "drop --workers" in err and "no attempt of lkf12" in err

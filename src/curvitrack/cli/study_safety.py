@@ -10,6 +10,8 @@ import click
 from curvitrack.cli.conditions_option import conditions_option_with
 from curvitrack.cli.study_options import config_file_option, engine_options, methods_option
 
+_DEFAULT = click.core.ParameterSource.DEFAULT
+
 
 @click.command()
 @click.option(
@@ -27,16 +29,26 @@ from curvitrack.cli.study_options import config_file_option, engine_options, met
     "methods)"
 )
 @conditions_option_with("vrx")
+@click.option(
+    "--report",
+    is_flag=True,
+    help="Run nothing: report the attempts stored in OUT so far (each method's every attempt "
+    "below the first one not stored, at most --attempts), reading the store only, so beside "
+    "a running campaign too; writes the report's files into OUT.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the rates and percentiles as JSON.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @engine_options
+@click.pass_context
 def safety(
+    ctx: click.Context,
     out: Path,
     attempts: int | None,
     seed: int | None,
     methods: list[str] | None,
     config_file: Path | None,
     conditions_name: str,
+    report: bool,
     as_json: bool,
     no_progress: bool,
     workers: int | None,
@@ -53,13 +65,11 @@ def safety(
     from curvitrack.sim.conditions import conditions
     from curvitrack.studies.engine import check_workers
     from curvitrack.studies.ladder import chase_values
-    from curvitrack.studies.safety import (
-        SafetyConfig,
-        run_safety,
-        safety_markdown,
-        write_safety_outputs,
-    )
+    from curvitrack.studies.safety import SafetyConfig, run_safety
 
+    if report:
+        _report(ctx, out, methods, attempts, as_json)
+        return
     check_workers(workers, scheduler)
     check_output_folder(out)
     rung = chase_values(conditions(conditions_name))
@@ -76,6 +86,13 @@ def safety(
         config, out, workers=workers, scheduler=scheduler, restart=restart,
         progress=not no_progress,
     )  # fmt: skip
+    _show(out, result, as_json)
+
+
+def _show(out: Path, result, as_json: bool) -> None:
+    """Write the report's files into ``out``; print the report (or its JSON)."""
+    from curvitrack.studies.safety import safety_markdown, write_safety_outputs
+
     written = write_safety_outputs(out, result)
     if as_json:
         click.echo(json.dumps(result.as_json(), indent=2))
@@ -83,3 +100,26 @@ def safety(
     click.echo(safety_markdown(result, out))
     for name, path in written.items():
         click.echo(f"{name:>10}: {path}")
+
+
+#: the options that set up a campaign to run; --report takes the stored one instead
+_RUN_OPTIONS = ("seed", "config_file", "conditions_name", "workers", "scheduler", "restart")
+
+
+def _report(
+    ctx: click.Context, out: Path, methods: list[str] | None, attempts: int | None, as_json: bool
+) -> None:
+    """``--report``: the stored prefix of the campaign in ``out`` (studies/safety_interim.py)."""
+    from curvitrack.errors import InputError
+    from curvitrack.studies.safety_interim import stored_safety
+
+    given = [name for name in _RUN_OPTIONS if ctx.get_parameter_source(name) is not _DEFAULT]
+    if given:
+        flags = ", ".join("--" + name.removesuffix("_name").removesuffix("_file") for name in given)
+        raise InputError(f"--report reads the stored campaign's configuration; drop {flags}")
+    if attempts is not None and attempts < 1:
+        raise InputError(f"--attempts must be >= 1, got {attempts}")
+    result, stored = stored_safety(out, methods=methods, attempts=attempts)
+    counts = ", ".join(f"{m} {s.attempts} of {stored[m]} stored" for m, s in result.methods.items())
+    click.echo(f"reporting the stored attempts below the first missing one: {counts}", err=True)
+    _show(out, result, as_json)

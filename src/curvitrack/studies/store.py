@@ -127,6 +127,14 @@ class StudyStore:
         rows = self._db.execute("SELECT key FROM attempts WHERE outcome != 'error'")
         return {key for (key,) in rows}
 
+    def done_per_method(self) -> dict[str, int]:
+        """Stored attempts with a result per method, in the order the methods were first stored."""
+        rows = self._db.execute(
+            "SELECT method, count(*) FROM attempts WHERE outcome != 'error' "
+            "GROUP BY method ORDER BY min(rowid)"
+        )
+        return dict(rows.fetchall())
+
     def put(self, row: Row) -> None:
         """Store one attempt in its own transaction (replacing an earlier failed one)."""
         values = (
