@@ -3,6 +3,7 @@ refusal of a changed configuration, a killed client or worker, a hand-started cl
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -11,6 +12,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -269,16 +271,20 @@ def test_a_changed_study_on_the_same_out_is_refused(reference, capsys):
     assert len(err.splitlines()) == 1 and "seed (stored 0, now 4)" in err and "--restart" in err
 
 
-def _start(*args: str, log: Path) -> subprocess.Popen:
-    return subprocess.Popen([str(BIN / "dask"), *args], stdout=log.open("w"), stderr=log.open("a"))
+def _start(*args: str, log: Path, env: dict | None = None) -> subprocess.Popen:
+    return subprocess.Popen(
+        [str(BIN / "dask"), *args], stdout=log.open("w"), stderr=log.open("a"), env=env
+    )
 
 
-def test_a_hand_started_scheduler_and_two_workers_give_the_same_table(reference, tmp_path):
-    config, expected = reference
-    address_file = tmp_path / "scheduler.json"
+@contextlib.contextmanager
+def _hand_started_cluster(folder: Path, worker_envs: list[dict | None]) -> Iterator[str]:
+    """``dask scheduler`` and one ``dask worker`` per environment, real processes; yields the
+    scheduler's address once every worker has joined."""
+    address_file = folder / "scheduler.json"
     scheduler = _start(
         "scheduler", "--port", "0", "--no-dashboard", "--scheduler-file", str(address_file),
-        log=tmp_path / "scheduler.log",
+        log=folder / "scheduler.log",
     )  # fmt: skip
     workers = []
     try:
@@ -286,18 +292,16 @@ def test_a_hand_started_scheduler_and_two_workers_give_the_same_table(reference,
             if address_file.exists() and address_file.stat().st_size:
                 break
             time.sleep(0.1)
-        import json
-
         address = json.loads(address_file.read_text())["address"]
-        for n in range(2):
+        for n, env in enumerate(worker_envs):
             options = ("--nthreads", "1", "--nworkers", "1", "--no-dashboard")
-            workers.append(_start("worker", address, *options, log=tmp_path / f"worker{n}.log"))
+            log = folder / f"worker{n}.log"
+            workers.append(_start("worker", address, *options, log=log, env=env))
         from distributed import Client
 
         with Client(address, timeout=60) as client:
-            client.wait_for_workers(2, timeout=300)
-        out = tmp_path / "out"
-        assert main(_chase(out, config, "--scheduler", address)) == 0
+            client.wait_for_workers(len(worker_envs), timeout=300)
+        yield address
     finally:
         for process in [*workers, scheduler]:
             process.terminate()
@@ -306,7 +310,55 @@ def test_a_hand_started_scheduler_and_two_workers_give_the_same_table(reference,
                 process.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 process.kill()
+
+
+def test_a_hand_started_scheduler_and_two_workers_give_the_same_table(reference, tmp_path):
+    config, expected = reference
+    out = tmp_path / "out"
+    with _hand_started_cluster(tmp_path, [None, None]) as address:
+        assert main(_chase(out, config, "--scheduler", address)) == 0
     _same_tables(expected, out)
+
+
+def test_a_worker_with_other_code_ends_the_study_before_it_stores_anything(
+    reference, tmp_path, capsys, monkeypatch
+):
+    """A worker that imports a copy of curvitrack with one file changed (an older checkout on a
+    node, say): refused before the first attempt, and by every task (a worker that joins after
+    that check)."""
+    import curvitrack
+    from curvitrack.studies import engine
+    from curvitrack.studies.worker_code import MISMATCH, checked_task, code_identity
+
+    config, _ = reference
+    other = tmp_path / "other"
+    shutil.copytree(
+        Path(curvitrack.__file__).parent, other / "curvitrack",
+        ignore=shutil.ignore_patterns("__pycache__"),
+    )  # fmt: skip
+    with (other / "curvitrack" / "studies" / "chase_study.py").open("a") as changed:
+        changed.write("# another version\n")
+    env = os.environ | {"PYTHONPATH": str(other)}
+    out = tmp_path / "out"
+    with _hand_started_cluster(tmp_path, [env]) as address:
+        assert main(_chase(out, config, "--scheduler", address)) == 2
+        err = capsys.readouterr().err
+        assert "1 of 1 workers run other code than this client" in err
+        assert _stored(out) == 0
+
+        from distributed import Client
+
+        with Client(address, timeout=60) as client:
+            (theirs,) = client.run(lambda: code_identity()).values()  # the copy's code_identity
+            assert theirs != code_identity() and theirs.startswith("curvitrack files ")
+            assert client.submit(checked_task(theirs), divmod, (7, 2)).result() == (3, 1)
+            with pytest.raises(RuntimeError, match=MISMATCH):
+                client.submit(checked_task(code_identity()), divmod, (7, 2)).result()
+
+        monkeypatch.setattr(engine, "check_workers_code", lambda client, expected: None)
+        assert main(_chase(out, config, "--scheduler", address)) == 2
+        assert MISMATCH in capsys.readouterr().err
+        assert _stored(out) == 0
 
 
 def test_the_safety_campaign_reports_rates_bounds_and_distributions(reference, tmp_path):

@@ -13,7 +13,8 @@ StudyStore`, submits the others, and stores each result as it arrives (in the cl
 never writes the store). A worker that dies is replaced and its task rerun by Dask. The results
 come back from the store in the order of the attempts given, so a study's tables do not depend on
 the worker count, the completion order or on how often it was resumed. Each attempt carries its
-own seed: it computes the same result wherever it runs.
+own seed: it computes the same result wherever it runs, and every worker is checked to run the
+client's code (:mod:`curvitrack.studies.worker_code`).
 
 Ctrl-C (SIGINT) while a cluster runs sets a flag that the result loop checks every 0.2 s: it
 then cancels the queued tasks and closes the cluster (ending the running ones) before raising
@@ -38,6 +39,12 @@ from typing import Any
 
 from curvitrack.errors import AttemptsFailed, InputError
 from curvitrack.studies.store import Row, StudyStore
+from curvitrack.studies.worker_code import (
+    check_workers_code,
+    checked_task,
+    code_identity,
+    mismatch_error,
+)
 
 #: result -> (outcome, metrics as JSON-able dict): what the store's columns show of a payload.
 Describe = Callable[[Any], tuple[str, dict]]
@@ -242,9 +249,12 @@ class Engine:
                 client = self.client()
                 if interrupted.is_set():
                     raise KeyboardInterrupt
+                identity = code_identity()
+                check_workers_code(client, identity)  # the workers there now; tasks check again
+                task = checked_task(identity)
                 head = self._scatter(client, shared)
                 futures = client.map(  # one graph update; Dask runs them in this order
-                    _call,
+                    task,
                     [a.function for a in todo],
                     [a.args for a in todo],
                     head=head,
@@ -266,12 +276,15 @@ class Engine:
                             # timeouts): submit it again; it computes the same result
                             resubmits[attempt.key] += 1
                             again = client.submit(
-                                _call, attempt.function, attempt.args, head=head, pure=False
+                                task, attempt.function, attempt.args, head=head, pure=False
                             )
                             pending[again] = attempt
                             arrivals.add(again)
                         elif future.status in ("error", "cancelled"):
-                            finish(attempt, None, _task_error(future))
+                            error = _task_error(future)
+                            if mismatch_error(error):  # not the attempt's fault: end the study
+                                raise InputError(f"{error}; install the same code on every worker")
+                            finish(attempt, None, error)
                         else:
                             finish(attempt, future.result(), None)
                         future.release()
@@ -313,11 +326,6 @@ def engine_for(
         return
     with Engine(workers, scheduler) as own:
         yield own
-
-
-def _call(function: Callable[..., Any], args: tuple, head: tuple = ()) -> Any:
-    """A task: ``function(*head, *args)`` (``head``: the shared data, resolved by Dask)."""
-    return function(*head, *args)
 
 
 def _task_error(future: Any) -> BaseException:
