@@ -134,6 +134,21 @@ def test_a_rerun_skips_stored_attempts_and_failed_ones_are_retried(tmp_path):
     assert again[2].tobytes() == draw(1.0, 2).tobytes()
 
 
+def test_the_progress_bar_counts_the_tallied_outcomes_stored_ones_included(tmp_path, capsys):
+    def crash_if_positive(payload: np.ndarray) -> tuple[str, dict]:
+        return ("crashed" if payload[0] > 0 else "success"), {}
+
+    crashes = sum(draw(1.0, a.seed)[0] > 0 for a in attempts())
+    assert 0 < crashes < 8
+    with Engine(1) as engine, open_store(tmp_path, {"a": 1}) as store:
+        first = attempts()[:4]
+        engine.run(first, store, crash_if_positive, shared=1.0, tally=("crashed", "missed"))
+        before = sum(draw(1.0, a.seed)[0] > 0 for a in first)
+        assert capsys.readouterr().err.rstrip().endswith(f"failures=0, crashed={before}, missed=0]")
+        engine.run(attempts(), store, crash_if_positive, shared=1.0, tally=("crashed", "missed"))
+    assert capsys.readouterr().err.rstrip().endswith(f"failures=0, crashed={crashes}, missed=0]")
+
+
 def test_a_changed_configuration_is_refused_naming_the_field(tmp_path):
     with open_store(tmp_path, {"speed": 4.0, "chase": {"mpc": {"horizon": 20}}}):
         pass

@@ -431,6 +431,7 @@ def run_chase_study(
             desc=f"chase {config.speed:g} m/s",
             progress=progress,
             shared=config,
+            tally=OFF_DECK,
         )
     records: dict[str, list[AttemptRecord]] = {m: [] for m in config.methods}
     examples: dict[str, ChaseResult] = {}

@@ -179,10 +179,13 @@ class Engine:
         desc: str = "attempts",
         progress: bool = True,
         shared: Any = None,
+        tally: Sequence[str] = (),
     ) -> list[Any]:
         """Run the attempts not yet in ``store``, store each result, return all payloads in the
         order of ``attempts``. ``shared`` (e.g. simulated cases) is sent to every worker once
-        and passed as the first argument. Raises :class:`AttemptsFailed` after the others are
+        and passed as the first argument. The progress bar counts the attempts of this run that
+        raised (``failures``) and the attempts, stored ones included, whose outcome is one of
+        ``tally`` (e.g. a chase's crashes). Raises :class:`AttemptsFailed` after the others are
         stored if any attempt raised."""
         from tqdm import tqdm
 
@@ -199,17 +202,24 @@ class Engine:
             unit="attempt",
             disable=not progress,
         )
-        bar.set_postfix(failures=0)
+        wanted = set(keys)  # the stored attempts count too
+        counted = {
+            outcome: len(wanted.intersection(store.keys_with([outcome]))) for outcome in tally
+        }
+        bar.set_postfix({"failures": 0, **counted})
 
         def finish(attempt: Attempt, payload: Any, error: BaseException | None) -> None:
             if error is None:
                 outcome, metrics = describe(payload)
                 store.put(_row(attempt, outcome, metrics, "", payload))
+                if outcome in counted:
+                    counted[outcome] += 1
+                    bar.set_postfix({"failures": len(failed), **counted})
             else:
                 log = _write_log(store, attempt, error)
                 store.put(_row(attempt, "error", {"error": repr(error)}, log, None))
                 failed.append(log)
-                bar.set_postfix(failures=len(failed))
+                bar.set_postfix({"failures": len(failed), **counted})
             bar.update(1)
 
         try:
