@@ -3,7 +3,7 @@
 The study engine's promise, the same results for any worker count and order, holds only when
 every worker runs the client's code: on a cluster whose workers were installed at another time
 (an older checkout on one node, another numpy on another), attempts would differ silently. A
-process's *code identity* (:func:`code_identity`) is a SHA-256 of curvitrack's installed package
+process's *code identity* (:func:`code_identity`) is a SHA-256 of curvitrack's installed Python
 files (paths and contents: the same code installed elsewhere has the same identity), with the
 Python version and the versions of the numerical packages the results depend on.
 
@@ -42,8 +42,7 @@ def identity_probe() -> Callable[[], str]:
             return "no curvitrack installed"
         root = Path(next(iter(spec.submodule_search_locations)))
         digest = hashlib.sha256()
-        files = (p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
-        for path in sorted(files):
+        for path in sorted(root.rglob("*.py")):  # not an editor's swap or backup file
             digest.update(path.relative_to(root).as_posix().encode())
             digest.update(path.read_bytes())
         versions = []
