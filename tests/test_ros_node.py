@@ -264,20 +264,29 @@ def test_ticks_at_pose_arrivals_equal_the_offline_autopilot(ros, recorded_chase)
 
 def test_closed_loop_over_ros_lands_in_calm_water_at_3_m_s(ros):
     """roslaunch chase.launch: sim-ros + curvitrack-ros in lock-step on the simulated clock, the
-    study's mission (triangle, `fast` WAM-V at 3 m/s, the UAV following), calm water."""
+    study's mission (triangle, `fast` WAM-V at 3 m/s, the UAV following), calm water. Run twice:
+    lock-step makes the run the same whatever the machine's load (before the simulator waited
+    for the autopilot to receive each step's messages, the offsets of three runs were 0.01,
+    0.25 and 0.33 m, and on a loaded machine the landing never started)."""
     env = {"PATH": f"{BIN}:{os.environ['PATH']}", "ROS_PACKAGE_PATH": str(LAUNCH)}
     argv = ["roslaunch", "curvitrack", "chase.launch", "sea_state:=calm", "speed:=3"]
     argv += ["landing_time:=3", "real_time_factor:=0"]
-    launch = ros.start(argv, "roslaunch", env)
-    try:
-        assert launch.wait(timeout=900) == 0, ros.log("roslaunch")
-    finally:
-        stop(launch)
-    lines = [line for line in ros.log("roslaunch").splitlines() if line.startswith('{"outcome')]
-    summary = json.loads(lines[-1])
-    assert summary["outcome"] == "success", (summary, ros.log("roslaunch"))
-    assert summary["offset_m"] < 0.5 and summary["commands"] > 100
-    assert summary["simulated_s"] < 3 + 30  # within the study's landing budget
+    summaries = []
+    for run in range(2):
+        launch = ros.start(argv, f"roslaunch{run}", env)
+        try:
+            assert launch.wait(timeout=900) == 0, ros.log(f"roslaunch{run}")
+        finally:
+            stop(launch)
+        log = ros.log(f"roslaunch{run}").splitlines()
+        summary = json.loads([line for line in log if line.startswith('{"outcome')][-1])
+        assert summary["outcome"] == "success", (summary, log)
+        assert summary["offset_m"] < 0.5 and summary["commands"] > 100
+        assert summary["simulated_s"] < 3 + 30  # within the study's landing budget
+        summary.pop("wall_time_s")
+        summary.pop("commands")  # also counts the commands before the start, while nodes connect
+        summaries.append(summary)
+    assert summaries[0] == summaries[1]
 
 
 def test_autopilot_launch_resolves_the_node_and_its_remaps(ros):

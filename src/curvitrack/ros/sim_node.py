@@ -13,16 +13,21 @@ step (``vessel_sim.dt``) it
 - calls ``AUTOPILOT/land`` at the landing time;
 - advances the world; a touchdown or a crash ends the run.
 
-Paced at ``real_time_factor`` (wall clock), or in lock-step: after each clock step that reaches
-one of the autopilot's ticks (multiples of 1 / ``rate``) it waits for that tick's command, so
-that the loop does not depend on the machine's load.
+Paced at ``real_time_factor`` (wall clock), or in lock-step, so that the loop does not depend
+on the machine's load: before each clock step it waits until the autopilot has received every
+pose and odometry message published so far (its ``~stats`` service counts them: topics are
+separate connections, and on a loaded machine the clock overtook them, so the autopilot ticked
+on stale odometry and commanded zero velocity), and after each clock step that reaches one of
+the autopilot's ticks (multiples of 1 / ``rate``) it waits for that tick's command.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 import time
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,6 +104,8 @@ class SimNode:
         self.pose_pub = rospy.Publisher(f"{autopilot}/deck_pose", PoseStamped, queue_size=100)
         self.odom_pub = rospy.Publisher(f"{autopilot}/uav_odom", Odometry, queue_size=100)
         self.land_service = f"{autopilot}/land"
+        self._stats = rospy.ServiceProxy(f"{autopilot}/stats", _trigger(), persistent=True)
+        self._sent: Counter[str] = Counter()  # messages published per autopilot topic
         self._command: tuple[int, np.ndarray, float] | None = None
         self._changed = threading.Condition()
         self.commands = 0
@@ -140,6 +147,25 @@ class SimNode:
                 raise InputError(f"no autopilot answered on {self.pose_pub.resolved_name}")
             time.sleep(0.05)
 
+    def _wait_for_receipt(self, timeout: float = 5.0) -> None:
+        """Lock-step: wait until the autopilot's ``~stats`` count (received or dropped) every
+        message published on its deck_pose and uav_odom topics."""
+        deadline = time.monotonic() + timeout
+        while not self.rospy.is_shutdown():
+            stats = json.loads(self._stats().message)
+            heard: Counter[str] = Counter()
+            for counts in (stats["received"], stats["dropped"]):
+                for key, count in counts.items():
+                    heard[key.split(" ")[0]] += count
+            if all(heard[topic] >= sent for topic, sent in self._sent.items()):
+                return
+            if time.monotonic() > deadline:
+                raise InputError(
+                    f"the autopilot received {dict(heard)} of the messages sent, "
+                    f"{dict(self._sent)}, within {timeout:g} s"
+                )
+            time.sleep(0.0005)
+
     def _wait_for_tick(self, now_ns: int, timeout: float = 5.0) -> None:
         """Lock-step: wait for the command of the latest tick at or before ``now_ns``."""
         due = now_ns // self.period_ns * self.period_ns
@@ -165,8 +191,10 @@ class SimNode:
                 if type(m) is PoseMeasurement and m.sensor == "apriltag":
                     msg = self._types["pose"]()
                     self.pose_pub.publish(fill_pose(msg, self._stamp(m.t), self.frame_id, m))
+                    self._sent["deck_pose"] += 1
             odometry = fill_odometry(self._types["odom"](), stamp, self.frame_id, world.uav_state)
             self.odom_pub.publish(odometry)
+            self._sent["uav_odom"] += 1
             landing_due = c.landing_time is not None and world.t >= c.landing_time
             if not landing_requested and landing_due:
                 self.rospy.ServiceProxy(self.land_service, _trigger())()
@@ -175,6 +203,8 @@ class SimNode:
                 delay = wall_start + world.t / self.real_time_factor - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
+            else:
+                self._wait_for_receipt()
             self.clock_pub.publish(self._types["clock"](clock=stamp))
             now_ns = stamp.to_nsec()
             if self.real_time_factor is None and now_ns // self.period_ns > last_tick:
