@@ -113,10 +113,12 @@ def _report(
     from curvitrack.errors import InputError
     from curvitrack.studies.safety_interim import stored_safety
 
-    given = [name for name in _RUN_OPTIONS if ctx.get_parameter_source(name) is not _DEFAULT]
+    flags = {param.name: param.opts[0] for param in ctx.command.params}
+    given = [flags[name] for name in _RUN_OPTIONS if ctx.get_parameter_source(name) is not _DEFAULT]
     if given:
-        flags = ", ".join("--" + name.removesuffix("_name").removesuffix("_file") for name in given)
-        raise InputError(f"--report reads the stored campaign's configuration; drop {flags}")
+        raise InputError(
+            f"--report reads the stored campaign's configuration; drop {', '.join(given)}"
+        )
     if attempts is not None and attempts < 1:
         raise InputError(f"--attempts must be >= 1, got {attempts}")
     result, stored = stored_safety(out, methods=methods, attempts=attempts)
