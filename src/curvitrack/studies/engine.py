@@ -206,7 +206,11 @@ class Engine:
         counted = {
             outcome: len(wanted.intersection(store.keys_with([outcome]))) for outcome in tally
         }
-        bar.set_postfix({"failures": 0, **counted})
+
+        def show_counts() -> None:
+            bar.set_postfix({"failures": len(failed), **counted})
+
+        show_counts()
 
         def finish(attempt: Attempt, payload: Any, error: BaseException | None) -> None:
             if error is None:
@@ -214,12 +218,12 @@ class Engine:
                 store.put(_row(attempt, outcome, metrics, "", payload))
                 if outcome in counted:
                     counted[outcome] += 1
-                    bar.set_postfix({"failures": len(failed), **counted})
+                    show_counts()
             else:
                 log = _write_log(store, attempt, error)
                 store.put(_row(attempt, "error", {"error": repr(error)}, log, None))
                 failed.append(log)
-                bar.set_postfix({"failures": len(failed), **counted})
+                show_counts()
             bar.update(1)
 
         try:
