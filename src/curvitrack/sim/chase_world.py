@@ -95,8 +95,10 @@ class ChaseWorld:
         """Start position [m] and velocity [m/s] of the UAV (``ChaseConfig.uav_start``)."""
         c, m = self.config, self.config.mission
         s = self.vessel.state
+        velocity: tuple[float, float, float]
         if c.uav_start == "following":
-            lead, velocity = 0.0, (*self.vessel.velocity_world, 0.0)
+            vx, vy = self.vessel.velocity_world
+            lead, velocity = 0.0, (vx, vy, 0.0)
         else:
             velocity = (0.0, 0.0, 0.0)
             lead = (
