@@ -316,8 +316,9 @@ class HighForecastDeck(StraightDeck):
 def test_the_final_descent_flies_above_the_deck_the_rangefinder_measures():
     """A forecast deck 0.12 m high would hold the gear 2 cm above the real deck (the reference
     ends touchdown_press = 0.1 m below the forecast's): from the gate on, the gear's height is
-    flown above the deck the rangefinder measures, so it reaches the real one. A reading that
-    disagrees by more than rangefinder_tolerance (not the deck) corrects nothing."""
+    flown above the deck the rangefinder measures, so it reaches the real one. A tick without a
+    reading that agrees with the geometry (one further than rangefinder_tolerance from it, or
+    none) keeps the last correction: the pressing reference does not move."""
     bias = 0.12
     mission, deck = new_mission(), HighForecastDeck(bias)
     gear = mission.config.gear_height
@@ -342,11 +343,15 @@ def test_the_final_descent_flies_above_the_deck_the_rangefinder_measures():
     for t_out, o in landing:  # J2's deck: the forecast's before the gate, the measured one after
         expected = deck.forecast(t_out).z[0] if t_out < gate_t else real_deck(t_out + DT_P)
         assert o.deck_z[0] == pytest.approx(expected + gear, abs=1e-9)
-    # a reading that is not the deck (water far below) leaves the forecast's deck
-    t += TICK
-    far = mission.step(t, out.reference[0].copy(), deck.forecast(t), t, rangefinder_height=2.5)
-    assert far.mode is Mode.TOUCHDOWN
-    assert far.deck_z[0] == pytest.approx(deck.forecast(t).z[0] + gear)
+    # A reading that is not the deck (water far below), or none, keeps the measured deck: the
+    # reference falling back to the forecast's deck would rise by the 0.12 m correction (vrx
+    # campaign attempt 1738: a drifted state estimate made the rangefinder disagree after the
+    # touchdown; the reference rose 0.28 m and the UAV hovered above the deck until it drifted off).
+    for reading in (2.5, None):
+        t += TICK
+        kept = mission.step(t, out.reference[0].copy(), deck.forecast(t), t, reading)
+        assert kept.mode is Mode.TOUCHDOWN
+        assert kept.deck_z[0] == pytest.approx(real_deck(t + DT_P) + gear, abs=1e-9)
 
 
 def test_failure_brakes_and_climbs_then_searches():

@@ -271,8 +271,9 @@ class _Estimate:
     height: float  # gear height above the deck [m]
     geometric_height: float | None  # the same from odometry and the deck forecast
     # the deck's height under the gear as the rangefinder measures it minus the forecast's [m]
-    # (geometric height - rangefinder height); 0 without a reading within rangefinder_tolerance
-    deck_correction: float = 0.0
+    # (geometric height - rangefinder height); None without a reading within
+    # rangefinder_tolerance
+    deck_correction: float | None = None
     # a fresh rangefinder reading that disagrees with the geometric height by more than
     # rangefinder_tolerance: the surface below the gear is not the deck
     rangefinder_off_deck: bool = False
@@ -316,6 +317,9 @@ class LandingMission:
         self._last_deck: tuple[float, float, float] | None = None
         self._final_descending = True  # False while a lost marker holds the final descent
         self._committed = False  # the final descent went below the commit height, marker seen
+        # the last rangefinder correction of the forecast's deck height that agreed with the
+        # geometry [m] (_Estimate.deck_correction), kept over ticks without one (_reference)
+        self._deck_correction = 0.0
         self._brake_from: NDArray[np.float64] | None = None
         self._search_centre: tuple[float, float] | None = None
         self._abort_requested = False
@@ -400,6 +404,8 @@ class LandingMission:
         estimate = self._estimate(t, state, forecast, rangefinder_height)
         if estimate.deck_now is not None:
             self._last_deck = estimate.deck_now
+        if estimate.deck_correction is not None:
+            self._deck_correction = estimate.deck_correction
         if self._abort_requested:
             self._operator_abort(t, estimate)
         self._transition(t, dt, state, forecast, age, estimate)
@@ -594,7 +600,7 @@ class LandingMission:
             return _Estimate(deck, offset, geometric, geometric)
         correction = geometric - rangefinder_height
         if abs(correction) > self.config.rangefinder_tolerance:
-            return _Estimate(deck, offset, rangefinder_height, geometric, 0.0, True)
+            return _Estimate(deck, offset, rangefinder_height, geometric, None, True)
         return _Estimate(deck, offset, rangefinder_height, geometric, correction)
 
     # ----------------------------------------------------------------- references
@@ -618,8 +624,13 @@ class LandingMission:
             return self._track(forecast, state, h, dh), None, None
         # From the final descent on, the gear's height is flown above the deck the rangefinder
         # measures (the estimate's height), not above the forecast's: a forecast deck a few
-        # centimetres high would otherwise hold the UAV hovering above the real one.
-        correction = estimate.deck_correction if self._final_descent_started() else 0.0
+        # centimetres high would otherwise hold the UAV hovering above the real one. A tick
+        # without a reading that agrees with the geometry (none fresh, or one further than
+        # rangefinder_tolerance from it) keeps the last correction: falling back to the
+        # forecast's deck there moved the reference by the whole correction (after a touchdown
+        # it raised it 0.28 m above a deck the UAV's drifted state estimate put too high, and
+        # the UAV hovered above the deck until it drifted off; docs/mission.md).
+        correction = self._deck_correction if self._final_descent_started() else 0.0
         deck_z = forecast.z + (c.gear_height + correction)
         return self._track(forecast, state, h + correction, dh), deck_z, forecast.vz + dh
 
