@@ -627,9 +627,9 @@ class LandingMission:
         # centimetres high would otherwise hold the UAV hovering above the real one. A tick
         # without a reading that agrees with the geometry (none fresh, or one further than
         # rangefinder_tolerance from it) keeps the last correction: falling back to the
-        # forecast's deck there moved the reference by the whole correction (after a touchdown
-        # it raised it 0.28 m above a deck the UAV's drifted state estimate put too high, and
-        # the UAV hovered above the deck until it drifted off; docs/mission.md).
+        # forecast's deck there moved the reference by the whole correction (after a touchdown,
+        # with the UAV's drifted state estimate putting the gear inside the deck, it rose by
+        # 0.28 m and the UAV hovered above the deck until it drifted off; docs/mission.md).
         correction = self._deck_correction if self._final_descent_started() else 0.0
         deck_z = forecast.z + (c.gear_height + correction)
         return self._track(forecast, state, h + correction, dh), deck_z, forecast.vz + dh
