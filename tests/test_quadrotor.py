@@ -264,18 +264,18 @@ def test_thrust_and_tilt_limits_hold():
     )
     sim = UAVSimulator(config, constraint_set("fast"), initial_position=(0, 0, 5))
     quad = config.quadrotor
-    motors, tilts = [], []
-    original_step = sim.quadrotor.step
-
-    def checked_step(dt, commands):
-        motors.append(commands)
-        original_step(dt, commands)
-        tilts.append(sim.quadrotor.state.tilt)
-
-    sim.quadrotor.step = checked_step
-    rows = fly(
-        sim, 6.0, lambda t: ((8.0, 0.0, 4.0 if t < 2 else 0.0), 1.0), lambda s: s.state.position[2]
-    )
+    plant, loop, dt = sim.quadrotor, sim.inner_loop, config.plant_dt
+    motors, tilts, rows = [], [], []
+    for k in range(round(6.0 / MPC_DT)):  # fly() plant step by plant step, seeing every command
+        t = k * MPC_DT
+        sim.command(t, (8.0, 0.0, 4.0 if t < 2 else 0.0), 1.0)
+        for _ in range(round(MPC_DT / dt)):
+            commands = loop.update_plant(plant.time, plant.array)
+            motors.append(commands)
+            plant.step(dt, commands)
+            tilts.append(plant.state.tilt)
+        rows.append(plant.state.position[2])
+    rows = np.array(rows)
     motors = np.array(motors)
     assert motors.min() >= quad.min_motor_thrust - 1e-9
     assert motors.max() <= quad.max_motor_thrust + 1e-9

@@ -35,12 +35,14 @@ paper's fixed form described above, unchanged.
 
 from __future__ import annotations
 
+import cmath
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from curvitrack.compiled import compiled
 from curvitrack.geometry import world_to_body_xy, wrap_to_pi
 from curvitrack.prediction.base import (
     ACCEPTED,
@@ -280,27 +282,16 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
         px, py, pz, heading0, vx, vy, vz, rate = x.tolist()
         surge, sway = (float(v) for v in world_to_body_xy(heading0, vx, vy))
         keep = math.exp(-self._rate * step)
-        steps = np.arange(n_steps + 1)
         if self._hold_surge:
             steady = -surge * (self._crab + rate / self._rate)
-            body = surge + 1j * (steady + (sway - steady) * keep**steps)
+            body = surge + 1j * (steady + (sway - steady) * keep ** np.arange(n_steps + 1))
         else:
             body = _body_velocities(surge, sway, rate * step, keep, n_steps)
-        # World velocity as a complex number: e^(i heading_k) (surge_k + i sway_k).
-        world = np.exp(1j * (heading0 + (rate * step) * steps)) * body
-        # Positions are piecewise linear between model steps (p(k+1) = p(k) + dt v(k)).
-        low = np.minimum(position.astype(int), n_steps - 1)
-        frac = position - low
-        at_low = world[low]
-        travelled = step * (world.cumsum()[low] + (frac - 1.0) * at_low)
-        speed = at_low + frac * (world[low + 1] - at_low)
         n = len(horizons)
-        pose = np.empty((n, 4))
-        pose[:, :2] = (complex(px, py) + travelled).view(np.float64).reshape(n, 2)
+        pose, velocity = np.empty((n, 4)), np.empty((n, 4))
+        _planar_forecast(px, py, heading0, rate * step, body, step, position, pose, velocity)
         pose[:, 2] = pz + vz * horizons
         pose[:, 3] = wrap_to_pi(heading0 + rate * horizons)
-        velocity = np.empty((n, 4))
-        velocity[:, :2] = speed.view(np.float64).reshape(n, 2)
         velocity[:, 2] = vz
         velocity[:, 3] = rate
         return PosePrediction(t + horizons, pose, velocity, self._pose_covariance(P, position))
@@ -318,21 +309,49 @@ def _integrated_noise(intensity: Array, duration: float) -> Array:
     return Q
 
 
+@compiled
 def _body_velocities(surge: float, sway: float, turn: float, keep: float, n_steps: int) -> Array:
     """Body-frame velocity [m/s] at steps 0..N: ``v(k+1) = R(-turn) diag(1, keep) v(k)``.
 
     ``turn`` = heading rate x step [rad], ``keep`` = exp(-Ky dt): the share of the lateral velocity
-    that survives one step. Returns ``surge_k + i sway_k``, shape (N + 1,). The recursion runs on
-    plain floats (for ~100 steps this beats array operations), stored as (surge, sway) pairs that
-    one array conversion turns into complex numbers.
+    that survives one step. Returns ``surge_k + i sway_k``, shape (N + 1,).
     """
     c, s = math.cos(turn), math.sin(turn)
     a, b, d = c, s * keep, c * keep
     u, w = surge, sway
-    pairs = [u, w]
-    append = pairs.append
-    for _ in range(n_steps):
+    body = np.empty(n_steps + 1, dtype=np.complex128)
+    body[0] = complex(u, w)
+    for k in range(1, n_steps + 1):
         u, w = a * u + b * w, d * w - s * u
-        append(u)
-        append(w)
-    return np.array(pairs).view(np.complex128)
+        body[k] = complex(u, w)
+    return body
+
+
+@compiled
+def _planar_forecast(
+    x: float, y: float, heading: float, turn: float, body: NDArray[np.complex128], step: float,
+    position: Array, pose: Array, velocity: Array,
+) -> None:  # fmt: skip
+    """Horizontal position [m] and velocity [m/s] at ``position`` (fractional model steps, (N,))
+    into columns 0-1 of ``pose`` and ``velocity`` (N, 4), from the body velocities ``body`` at
+    steps 0..K (``surge_k + i sway_k``), the heading now [rad] and its change per step ``turn``.
+
+    The world velocity is ``e^(i (heading + k turn)) body_k``; positions are piecewise linear
+    between model steps (p(k+1) = p(k) + dt v(k)), velocities linear between steps.
+    """
+    n_steps = len(body) - 1
+    world = np.empty(n_steps + 1, dtype=np.complex128)
+    travelled = np.empty(n_steps + 1, dtype=np.complex128)  # sum of world[0..k]
+    total = 0j
+    for k in range(n_steps + 1):
+        world[k] = cmath.exp(1j * (heading + turn * k)) * body[k]
+        total += world[k]
+        travelled[k] = total
+    for j in range(len(position)):
+        low = min(int(position[j]), n_steps - 1)
+        frac = position[j] - low
+        at_low = world[low]
+        moved = step * (travelled[low] + (frac - 1.0) * at_low)
+        speed = at_low + frac * (world[low + 1] - at_low)
+        pose[j, 0], pose[j, 1] = x + moved.real, y + moved.imag
+        velocity[j, 0], velocity[j, 1] = speed.real, speed.imag

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.compiled import compiled
 from curvitrack.errors import InputError
 from curvitrack.prediction.base import NON_FINITE, NOT_INCREASING, OUTLIER, UpdateResult
 from curvitrack.prediction.config import HeaveConfig
@@ -205,16 +206,11 @@ class HeavePredictor:
             n = len(h)
             return HeavePrediction(t, np.full(n, mean), np.zeros(n), np.full(n, std))
         theta, P = self._fit
-        H = self._regressors(t)
-        dH = np.zeros_like(H)
-        dH[:, 1::2] = -H[:, 2::2] * self.frequencies
-        dH[:, 2::2] = H[:, 1::2] * self.frequencies
-        variance = np.sum((H @ P) * H, axis=1)
-        z, vz = H @ theta, dH @ theta
+        z, vz, variance = _modes_at(t - self._t0, self.frequencies, theta, P)
         nowcast = self._nowcast(h, theta, now)
         if nowcast is not None:
             z, vz = z + nowcast[0], vz + nowcast[1]
-        return HeavePrediction(t, z, vz, np.sqrt(np.maximum(variance, 0)))
+        return HeavePrediction(t, z, vz, np.sqrt(variance))
 
     def _nowcast(self, h: Array, theta: Array, now: float) -> tuple[Array, Array] | None:
         """The faded residual line (module docstring) and its rate at horizons ``h`` [s] after
@@ -239,14 +235,68 @@ class HeavePredictor:
         if c.nowcast_window_s <= 0.0 or len(self._recent) < order + 2:
             return None
         times, values = np.array(self._recent).T
-        residual = values - self._regressors(times) @ theta
-        V = np.vander(times - now, order + 1, increasing=True)
-        inverse = np.linalg.pinv(V.T @ V)  # (order + 1)^2: the normal equations' inverse
-        coefficients = inverse @ (V.T @ residual)
-        variances = c.measurement_std**2 * np.diag(inverse)
-        # level and rate now, each shrunk by its signal-to-noise (r^2 / (r^2 + var))
-        level, rate = (
-            coefficients[k] ** 3 / (coefficients[k] ** 2 + variances[k]) if k <= order else 0.0
-            for k in (0, 1)
+        level, rate = _nowcast_fit(
+            times, values, self.frequencies, theta, self._t0, now, order, c.measurement_std
         )
-        return float(level), float(rate)
+        return level, rate
+
+
+@compiled
+def _mode_sum(tau: float, frequencies: Array, theta: Array, row: Array) -> tuple[float, float]:
+    """The mode model's z [m] and dz/dt [m/s] at ``tau`` = t - t0 [s]; ``row`` (1 + 2 m,) takes
+    the regressors [1, cos(w_i tau), sin(w_i tau), ...]."""
+    row[0] = 1.0
+    z, vz = theta[0], 0.0
+    for i in range(len(frequencies)):
+        w = frequencies[i]
+        c, s = math.cos(tau * w), math.sin(tau * w)
+        row[1 + 2 * i], row[2 + 2 * i] = c, s
+        z += theta[1 + 2 * i] * c + theta[2 + 2 * i] * s
+        vz += w * (theta[2 + 2 * i] * c - theta[1 + 2 * i] * s)
+    return z, vz
+
+
+@compiled
+def _modes_at(tau: Array, frequencies: Array, theta: Array, P: Array) -> tuple[Array, Array, Array]:
+    """z [m], dz/dt [m/s] and the variance of z [m^2] (h^T P h, >= 0) of the mode model at
+    ``tau`` = t - t0 [s] (N,), coefficients ``theta`` with covariance ``P``."""
+    n, k = len(tau), len(theta)
+    z, vz, variance = np.empty(n), np.empty(n), np.empty(n)
+    row = np.empty(k)
+    for j in range(n):
+        z[j], vz[j] = _mode_sum(tau[j], frequencies, theta, row)
+        total = 0.0
+        for a in range(k):
+            inner = 0.0
+            for b in range(k):
+                inner += P[a, b] * row[b]
+            total += row[a] * inner
+        variance[j] = max(total, 0.0)
+    return z, vz, variance
+
+
+@compiled
+def _nowcast_fit(
+    times: Array, values: Array, frequencies: Array, theta: Array, t0: float, now: float,
+    order: int, measurement_std: float,
+) -> tuple[float, float]:  # fmt: skip
+    """Level [m] and rate [m/s] at ``now`` [s] of the polynomial of degree ``order`` fitted by
+    least squares (normal equations, pseudo-inverse) to the residual of the samples (``times``,
+    ``values``) against the mode model, each shrunk by its signal-to-noise r^2 / (r^2 + var)
+    (module docstring, "Nowcast")."""
+    n, k = len(times), order + 1
+    V = np.empty((n, k))
+    residual = np.empty(n)
+    row = np.empty(len(theta))
+    for j in range(n):
+        residual[j] = values[j] - _mode_sum(times[j] - t0, frequencies, theta, row)[0]
+        V[j, 0] = 1.0
+        for p in range(1, k):
+            V[j, p] = V[j, p - 1] * (times[j] - now)
+    inverse = np.linalg.pinv(V.T @ V)  # (order + 1)^2: the normal equations' inverse
+    coefficients = inverse @ (V.T @ residual)
+    shrunk = np.zeros(2)
+    for p in range(min(k, 2)):
+        variance = measurement_std**2 * inverse[p, p]
+        shrunk[p] = coefficients[p] ** 3 / (coefficients[p] ** 2 + variance)
+    return shrunk[0], shrunk[1]

@@ -97,7 +97,7 @@ class ChaseLog:
         """One row at the world's time: positions, the vessel's yaw rate and the command's log."""
         vs = world.vessel.state
         self._t.append(world.t)
-        self._uav.append(tuple(world.uav.quadrotor.flat_state()[0]))  # no state snapshot
+        self._uav.append(tuple(world.uav.quadrotor.position.tolist()))  # no state snapshot
         self._deck.append((vs.x, vs.y, world.deck.z))
         self._mode.append(command.mode.value)
         self._rate.append(vs.yaw_rate)

@@ -181,7 +181,8 @@ class ChaseWorld:
         """Touchdown on the deck square or crash on the water, from the true states (None:
         airborne). The water's elevation is evaluated only when the gear is below the highest
         possible wave crest."""
-        position, velocity = self.uav.quadrotor.flat_state()[:2]
+        quad = self.uav.quadrotor
+        position, velocity = quad.position.tolist(), quad.velocity.tolist()
         m = self.config.mission
         gear_z = position[2] - m.gear_height
         if gear_z > self.deck.z and gear_z > self._max_elevation:

@@ -13,8 +13,11 @@ Dynamics (Newton-Euler, Lee et al. 2010 eq. 2-5 plus drag and motor lag):
 
 Integration is semi-implicit at the caller's step: the motor lag is discretised exactly
 (exponential), then body rates, attitude (exact rotation of the step, renormalised), velocity and
-position follow with the updated values. All arithmetic is on Python floats: this is the cost
-that sets the closed-loop real-time factor (docs/quadrotor.md gives measured numbers).
+position follow with the updated values. The step is a compiled kernel
+(:func:`~curvitrack.sim.uav_kernels.plant_step`) on one float64 state array (layout: the
+``STATE_*`` offsets of :mod:`curvitrack.sim.uav_kernels`), so that
+:class:`~curvitrack.sim.uav_simulator.UAVSimulator` runs plant and inner loop in one compiled
+loop; :class:`Quadrotor` is the checked Python interface to the same state.
 
 Rotor layout (X, seen from above): rotor 1 front-left (+45 deg from body x), 2 rear-left (+135),
 3 rear-right (-135), 4 front-right (-45); rotors 1 and 3 produce +yaw torque, 2 and 4 -yaw.
@@ -31,6 +34,23 @@ from numpy.typing import ArrayLike, NDArray
 
 from curvitrack.errors import InputError
 from curvitrack.sim.quadrotor_config import QuadrotorConfig
+from curvitrack.sim.uav_kernels import (
+    STATE_ACCELERATION,
+    STATE_BODY_RATES,
+    STATE_HEADING_ACCELERATION,
+    STATE_HEADING_RATE,
+    STATE_MOTORS,
+    STATE_POSITION,
+    STATE_QUATERNION,
+    STATE_ROTATION,
+    STATE_SIZE,
+    STATE_TIME,
+    STATE_VELOCITY,
+    PlantParameters,
+    heading_of,
+    plant_step,
+    set_rotation,
+)
 
 
 @dataclass(frozen=True)
@@ -72,39 +92,14 @@ class QuadrotorState:
         return math.acos(max(-1.0, min(1.0, float(self.rotation[2, 2]))))
 
 
-def rotation_from_quaternion(w: float, x: float, y: float, z: float) -> tuple[float, ...]:
-    """Row-major R_wb (9 floats) of a unit quaternion (w, x, y, z)."""
-    xx, yy, zz = x * x, y * y, z * z
-    xy, xz, yz = x * y, x * z, y * z
-    wx, wy, wz = w * x, w * y, w * z
-    return (
-        1.0 - 2.0 * (yy + zz),
-        2.0 * (xy - wz),
-        2.0 * (xz + wy),
-        2.0 * (xy + wz),
-        1.0 - 2.0 * (xx + zz),
-        2.0 * (yz - wx),
-        2.0 * (xz - wy),
-        2.0 * (yz + wx),
-        1.0 - 2.0 * (xx + yy),
-    )
-
-
-def yaw_rate_from_body_rates(rotation: Sequence[float], p: float, q: float, r: float) -> float:
-    """ZYX yaw rate [rad/s]: (q sin(roll) + r cos(roll)) / cos(pitch), R given row-major."""
-    roll = math.atan2(rotation[7], rotation[8])
-    cos_pitch = math.hypot(rotation[7], rotation[8])
-    return (q * math.sin(roll) + r * math.cos(roll)) / max(cos_pitch, 1e-6)
-
-
-def _finite_vector(name: str, value: ArrayLike, size: int) -> list[float]:
+def _finite_vector(name: str, value: ArrayLike, size: int) -> NDArray[np.float64]:
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise InputError(f"{name} must have shape ({size},), got {array.shape}")
     bad = np.flatnonzero(~np.isfinite(array))
     if bad.size:
         raise InputError(f"{name}[{bad[0]}] must be finite, got {array[bad[0]]}")
-    return array.tolist()
+    return array
 
 
 class Quadrotor:
@@ -128,81 +123,55 @@ class Quadrotor:
     ) -> None:
         self.config = config or QuadrotorConfig()
         c = self.config
-        self._mass = c.mass
-        self._gravity = c.gravity
-        self._inertia = (c.inertia_xx, c.inertia_yy, c.inertia_zz)
-        self._lever = c.arm_length / math.sqrt(2.0)
-        self._yaw_coefficient = c.yaw_moment_coefficient
-        self._drag = (c.drag_xy, c.drag_xy, c.drag_z)
-        self._thrust_bounds = (c.min_motor_thrust, c.max_motor_thrust)
-        self._motor_time_constant = c.motor_time_constant
-        self._blend_dt, self._blend = math.nan, math.nan  # the last dt and its motor blend
+        self.parameters = PlantParameters.of(c)
         hover = min(max(c.mass * c.gravity / 4.0, c.min_motor_thrust), c.max_motor_thrust)
-        self.time = 0.0
-        self._position = _finite_vector("position", position, 3)
-        heading_value = _finite_vector("heading", [heading], 1)[0]
-        self._velocity = _finite_vector("velocity", velocity, 3)
-        self._acceleration = [0.0, 0.0, 0.0]
-        self._quaternion = [math.cos(heading_value / 2.0), 0.0, 0.0, math.sin(heading_value / 2.0)]
-        self._rotation = rotation_from_quaternion(*self._quaternion)
-        self._rates = [0.0, 0.0, 0.0]
-        self._motors = [hover] * 4
-        self._heading_rate = 0.0
-        self._heading_acceleration = 0.0
+        heading_value = float(_finite_vector("heading", [heading], 1)[0])
+        s = np.zeros(STATE_SIZE)
+        s[STATE_POSITION : STATE_POSITION + 3] = _finite_vector("position", position, 3)
+        s[STATE_VELOCITY : STATE_VELOCITY + 3] = _finite_vector("velocity", velocity, 3)
+        s[STATE_QUATERNION] = math.cos(heading_value / 2.0)
+        s[STATE_QUATERNION + 3] = math.sin(heading_value / 2.0)
+        s[STATE_MOTORS : STATE_MOTORS + 4] = hover
+        set_rotation(s)
+        #: the state array the kernels step (module docstring); read it, do not resize it
+        self.array = s
 
-    # -- fast read access (floats) for the inner loop -------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.array[STATE_TIME])
+
+    @time.setter
+    def time(self, value: float) -> None:
+        self.array[STATE_TIME] = value
+
     @property
     def state(self) -> QuadrotorState:
         """A snapshot of the current state as numpy arrays."""
-        rotation = np.array(self._rotation).reshape(3, 3)
-        heading = self.flat_kinematics()[3]
+        s = self.array.copy()
         return QuadrotorState(
-            time=self.time,
-            position=np.array(self._position),
-            velocity=np.array(self._velocity),
-            acceleration=np.array(self._acceleration),
-            rotation=rotation,
-            quaternion=np.array(self._quaternion),
-            body_rates=np.array(self._rates),
-            motor_thrusts=np.array(self._motors),
-            heading=heading,
-            heading_rate=self._heading_rate,
-            heading_acceleration=self._heading_acceleration,
+            time=float(s[STATE_TIME]),
+            position=s[STATE_POSITION : STATE_POSITION + 3],
+            velocity=s[STATE_VELOCITY : STATE_VELOCITY + 3],
+            acceleration=s[STATE_ACCELERATION : STATE_ACCELERATION + 3],
+            rotation=s[STATE_ROTATION : STATE_ROTATION + 9].reshape(3, 3),
+            quaternion=s[STATE_QUATERNION : STATE_QUATERNION + 4],
+            body_rates=s[STATE_BODY_RATES : STATE_BODY_RATES + 3],
+            motor_thrusts=s[STATE_MOTORS : STATE_MOTORS + 4],
+            heading=float(heading_of(s)),
+            heading_rate=float(s[STATE_HEADING_RATE]),
+            heading_acceleration=float(s[STATE_HEADING_ACCELERATION]),
         )
 
-    def flat_kinematics(
-        self,
-    ) -> tuple[list[float], list[float], list[float], float, float, float]:
-        """(position, velocity, acceleration, heading, heading rate, heading acceleration) as
-        floats: the MPC's state without building :attr:`state`'s arrays. The lists are the
-        plant's own; do not modify them."""
-        rot = self._rotation
-        return (
-            self._position,
-            self._velocity,
-            self._acceleration,
-            math.atan2(rot[3], rot[0]),
-            self._heading_rate,
-            self._heading_acceleration,
-        )
+    @property
+    def position(self) -> NDArray[np.float64]:
+        """Position [m] (3,), world ENU: a view of the plant's state; do not modify it."""
+        return self.array[STATE_POSITION : STATE_POSITION + 3]
 
-    def flat_state(self) -> tuple[list[float], list[float], tuple[float, ...], list[float], float]:
-        """(position, velocity, R_wb row-major, body rates, collective thrust), as floats.
-
-        The same numbers as :attr:`state` without building arrays: the inner loop reads this
-        every plant step. The lists are the plant's own; do not modify them.
-        """
-        m = self._motors
-        thrust = m[0] + m[1] + m[2] + m[3]
-        return self._position, self._velocity, self._rotation, self._rates, thrust
-
-    # -- dynamics -------------------------------------------------------------------------------
-    def _motor_blend(self, dt: float) -> float:
-        """The motors' first-order lag over ``dt`` [s], kept for the next step (dt rarely
-        changes)."""
-        self._blend_dt = dt
-        self._blend = 1.0 - math.exp(-dt / self._motor_time_constant)
-        return self._blend
+    @property
+    def velocity(self) -> NDArray[np.float64]:
+        """Velocity [m/s] (3,), world ENU: a view of the plant's state; do not modify it."""
+        return self.array[STATE_VELOCITY : STATE_VELOCITY + 3]
 
     def step(self, dt: float, motor_commands: Sequence[float]) -> None:
         """Advance the plant by ``dt`` [s] with rotor thrust commands [N] (4,), clipped to limits.
@@ -214,74 +183,11 @@ class Quadrotor:
             raise InputError(f"dt must be positive and finite, got {dt}")
         if len(motor_commands) != 4:
             raise InputError(f"motor_commands must have 4 entries, got {len(motor_commands)}")
-        c1, c2, c3, c4 = motor_commands
-        c1, c2, c3, c4 = float(c1), float(c2), float(c3), float(c4)
-        if not (
-            math.isfinite(c1) and math.isfinite(c2) and math.isfinite(c3) and math.isfinite(c4)
-        ):
-            i = next(i for i, c in enumerate((c1, c2, c3, c4)) if not math.isfinite(c))
-            raise InputError(f"motor_commands[{i}] must be finite, got {motor_commands[i]}")
-        lo, hi = self._thrust_bounds
-        blend = self._blend if dt == self._blend_dt else self._motor_blend(dt)
-        m1, m2, m3, m4 = self._motors
-        f1 = m1 + blend * ((lo if c1 < lo else hi if c1 > hi else c1) - m1)
-        f2 = m2 + blend * ((lo if c2 < lo else hi if c2 > hi else c2) - m2)
-        f3 = m3 + blend * ((lo if c3 < lo else hi if c3 > hi else c3) - m3)
-        f4 = m4 + blend * ((lo if c4 < lo else hi if c4 > hi else c4) - m4)
-        self._motors = [f1, f2, f3, f4]
-        thrust = f1 + f2 + f3 + f4
-        lever, kq = self._lever, self._yaw_coefficient
-        tau_x = lever * (f1 + f2 - f3 - f4)
-        tau_y = lever * (-f1 + f2 + f3 - f4)
-        tau_z = kq * (f1 - f2 + f3 - f4)
-
-        # Euler's equation, body frame.
-        jx, jy, jz = self._inertia
-        p, q, r = self._rates
-        p_new = p + dt * (tau_x - (jz - jy) * q * r) / jx
-        q_new = q + dt * (tau_y - (jx - jz) * r * p) / jy
-        r_new = r + dt * (tau_z - (jy - jx) * p * q) / jz
-        self._rates = [p_new, q_new, r_new]
-
-        # Attitude: q <- q * exp(omega dt / 2), exact for constant omega over the step.
-        w0, x0, y0, z0 = self._quaternion
-        norm = math.sqrt(p_new * p_new + q_new * q_new + r_new * r_new)
-        half = 0.5 * norm * dt
-        if norm > 1e-12:
-            s = math.sin(half) / norm
-            dw, dx, dy, dz = math.cos(half), p_new * s, q_new * s, r_new * s
-        else:
-            dw, dx, dy, dz = 1.0, 0.5 * dt * p_new, 0.5 * dt * q_new, 0.5 * dt * r_new
-        w = w0 * dw - x0 * dx - y0 * dy - z0 * dz
-        x = w0 * dx + x0 * dw + y0 * dz - z0 * dy
-        y = w0 * dy - x0 * dz + y0 * dw + z0 * dx
-        z = w0 * dz + x0 * dy - y0 * dx + z0 * dw
-        inv = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
-        self._quaternion = [w * inv, x * inv, y * inv, z * inv]
-        rot = rotation_from_quaternion(*self._quaternion)
-        self._rotation = rot
-
-        # Translation: thrust along body z, linear drag in the body frame, gravity.
-        vx, vy, vz = self._velocity
-        bx = rot[0] * vx + rot[3] * vy + rot[6] * vz
-        by = rot[1] * vx + rot[4] * vy + rot[7] * vz
-        bz = rot[2] * vx + rot[5] * vy + rot[8] * vz
-        dxy, _, dzz = self._drag
-        fbx, fby, fbz = -dxy * bx, -dxy * by, thrust - dzz * bz
-        inv_m = 1.0 / self._mass
-        ax = (rot[0] * fbx + rot[1] * fby + rot[2] * fbz) * inv_m
-        ay = (rot[3] * fbx + rot[4] * fby + rot[5] * fbz) * inv_m
-        az = (rot[6] * fbx + rot[7] * fby + rot[8] * fbz) * inv_m - self._gravity
-        self._acceleration = [ax, ay, az]
-        vx, vy, vz = vx + dt * ax, vy + dt * ay, vz + dt * az
-        self._velocity = [vx, vy, vz]
-        pos = self._position
-        self._position = [pos[0] + dt * vx, pos[1] + dt * vy, pos[2] + dt * vz]
-
-        heading_rate = yaw_rate_from_body_rates(rot, p_new, q_new, r_new)
-        self._heading_acceleration = (heading_rate - self._heading_rate) / dt
-        self._heading_rate = heading_rate
-        self.time += dt
+        c1, c2, c3, c4 = (float(c) for c in motor_commands)
+        for i, c in enumerate((c1, c2, c3, c4)):
+            if not math.isfinite(c):
+                raise InputError(f"motor_commands[{i}] must be finite, got {motor_commands[i]}")
+        plant_step(self.array, self.parameters, float(dt), c1, c2, c3, c4)
 
     # -- contact hook ---------------------------------------------------------------------------
     def rest_on(self, surface_z: float, surface_velocity: ArrayLike = (0.0, 0.0, 0.0)) -> bool:
@@ -292,13 +198,14 @@ class Quadrotor:
         loop calls this after each step while the UAV is over the deck or the ground. Returns
         whether contact happened.
         """
-        height = _finite_vector("surface_z", [surface_z], 1)[0]
-        if self._position[2] > height:
+        height = float(_finite_vector("surface_z", [surface_z], 1)[0])
+        velocity = _finite_vector("surface_velocity", surface_velocity, 3)
+        s = self.array
+        if s[STATE_POSITION + 2] > height:
             return False
-        self._position[2] = height
-        self._velocity = _finite_vector("surface_velocity", surface_velocity, 3)
-        self._rates = [0.0, 0.0, 0.0]
-        self._acceleration = [0.0, 0.0, 0.0]
-        self._heading_rate = 0.0
-        self._heading_acceleration = 0.0
+        s[STATE_POSITION + 2] = height
+        s[STATE_VELOCITY : STATE_VELOCITY + 3] = velocity
+        s[STATE_BODY_RATES : STATE_BODY_RATES + 3] = 0.0
+        s[STATE_ACCELERATION : STATE_ACCELERATION + 3] = 0.0
+        s[STATE_HEADING_RATE] = s[STATE_HEADING_ACCELERATION] = 0.0
         return True

@@ -4,12 +4,11 @@
 The closed loop (MPC at 20-50 Hz) calls :meth:`UAVSimulator.command` with a world-frame velocity
 and heading-rate reference, then :meth:`UAVSimulator.advance` to the next MPC time; it reads
 :meth:`UAVSimulator.mpc_state` (the MPC's 12-state vector, paper eq. for the UAV model) or
-:attr:`UAVSimulator.state`.
+:attr:`UAVSimulator.state`. One :meth:`~UAVSimulator.advance` is one call of the compiled loop
+:func:`~curvitrack.sim.uav_kernels.advance_uav` (plant steps and inner-loop updates).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -21,6 +20,25 @@ from curvitrack.errors import InputError
 from curvitrack.sim.inner_loop import FullStateReference, InnerLoop
 from curvitrack.sim.quadrotor import Quadrotor, QuadrotorState
 from curvitrack.sim.quadrotor_config import UAVSimConfig
+from curvitrack.sim.uav_kernels import (
+    STATE_ACCELERATION,
+    STATE_HEADING_ACCELERATION,
+    STATE_HEADING_RATE,
+    STATE_POSITION,
+    STATE_TIME,
+    STATE_VELOCITY,
+    advance_uav,
+    heading_of,
+)
+
+#: the plant state's entries in the MPC's layout; the heading's place is filled by heading_of
+_MPC_STATE_FROM_PLANT = np.empty(N_STATES, dtype=np.intp)
+_MPC_STATE_FROM_PLANT[POSITION] = (*range(STATE_POSITION, STATE_POSITION + 3), STATE_TIME)
+_MPC_STATE_FROM_PLANT[VELOCITY] = (*range(STATE_VELOCITY, STATE_VELOCITY + 3), STATE_HEADING_RATE)
+_MPC_STATE_FROM_PLANT[ACCELERATION] = (
+    *range(STATE_ACCELERATION, STATE_ACCELERATION + 3),
+    STATE_HEADING_ACCELERATION,
+)
 
 
 class UAVSimulator:
@@ -62,21 +80,18 @@ class UAVSimulator:
         lands on it exactly).
 
         Raises:
-            InputError: if ``until_t`` is not finite or lies before the current time.
+            InputError: if ``until_t`` is not finite or lies before the current time, or if the
+                inner loop's rotor commands stop being finite (the plant stops before that step).
         """
         until_t = require_finite("until_t", until_t)
-        quad, loop, dt = self.quadrotor, self.inner_loop, self.config.plant_dt
+        quad, loop = self.quadrotor, self.inner_loop
         if until_t < quad.time - 1e-12:
             raise InputError(f"until_t {until_t} s is before the simulated time {quad.time} s")
-        steps = math.floor((until_t - quad.time) / dt + 1e-9)
-        for _ in range(steps):
-            position, velocity, rotation, rates, _ = quad.flat_state()
-            quad.step(dt, loop.update_flat(quad.time, position, velocity, rotation, rates))
-        rest = until_t - quad.time
-        if rest > 1e-9:
-            position, velocity, rotation, rates, _ = quad.flat_state()
-            quad.step(rest, loop.update_flat(quad.time, position, velocity, rotation, rates))
-        quad.time = max(quad.time, until_t)
+        if not advance_uav(
+            quad.array, quad.parameters, loop.array, loop.tracker.array, loop.parameters,
+            self.config.plant_dt, until_t,
+        ):  # fmt: skip
+            raise InputError(f"the inner loop's rotor commands are not finite at t = {quad.time} s")
 
     @property
     def state(self) -> QuadrotorState:
@@ -91,11 +106,7 @@ class UAVSimulator:
     def mpc_state(self) -> NDArray[np.float64]:
         """The MPC's state estimate (12,), layout :class:`~curvitrack.control.uav_model.UavState`
         (world ENU, SI), from the true plant state."""
-        position, velocity, acceleration, heading, rate, rate_change = (
-            self.quadrotor.flat_kinematics()
-        )
-        state = np.empty(N_STATES)
-        state[POSITION] = (*position, heading)
-        state[VELOCITY] = (*velocity, rate)
-        state[ACCELERATION] = (*acceleration, rate_change)
+        s = self.quadrotor.array
+        state = s[_MPC_STATE_FROM_PLANT]
+        state[POSITION[3]] = heading_of(s)
         return state

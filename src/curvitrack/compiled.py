@@ -1,0 +1,33 @@
+"""The project's one compiler switch: :func:`compiled`, numba's ``njit`` with an on-disk cache.
+
+The per-step arithmetic of the simulator (the quadrotor plant and its inner loop, stepped 200
+times per simulated second) and of the predictors' forecasts is plain float arithmetic in
+loops: compiled, it costs a small fraction of what the interpreter takes for the same lines
+(docs/simulator.md, "Speed"). The compiled functions are ordinary Python functions on floats
+and float64 arrays; ``NUMBA_DISABLE_JIT=1`` runs them in the interpreter (for a debugger or a
+coverage tool), with the same results.
+
+Options, one place for the whole project:
+
+- ``cache=True``: the machine code is stored beside the module (``__pycache__``) or, where
+  that folder cannot be written, in numba's user cache (``NUMBA_CACHE_DIR``), so only the first
+  process on a machine compiles (a few seconds); study workers reuse it.
+- ``error_model="numpy"``: a division by zero gives inf or NaN instead of raising; the callers
+  check their outputs for finiteness and raise :class:`~curvitrack.errors.InputError` there.
+- no ``fastmath``: IEEE arithmetic in the order written, so compiled and interpreted runs agree
+  to rounding.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numba
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def compiled(function: F) -> F:
+    """``function`` compiled to machine code at its first call (module docstring)."""
+    return numba.njit(cache=True, error_model="numpy")(function)  # type: ignore[no-any-return]

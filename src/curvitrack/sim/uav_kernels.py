@@ -1,0 +1,576 @@
+"""The simulated UAV's per-step arithmetic, compiled (:mod:`curvitrack.compiled`).
+
+The plant (:class:`~curvitrack.sim.quadrotor.Quadrotor`: rigid body, motor lag) and the MRS-like
+inner loop (:class:`~curvitrack.sim.inner_loop.InnerLoop`: reference tracker, SE(3) controller,
+rate loop and mixer) step 200 times per simulated second; here are their equations as kernels
+on float64 state arrays (the ``STATE_*``, ``TRACKER_*`` and ``LOOP_*`` offsets) and parameter
+tuples built once from the configs, and :func:`advance_uav`, the loop that chains them between
+two MPC ticks. The classes of those modules are the checked Python interface to the same
+arrays; their docstrings give the models and their sources.
+
+All kernels that call each other live in this one module: numba's on-disk cache is checked
+against the source file of the function it compiled, not against the files of the functions it
+calls (docs/simulator.md, "Speed").
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from curvitrack.compiled import compiled
+from curvitrack.control.constraints import ConstraintSet
+from curvitrack.sim.quadrotor_config import ControllerConfig, QuadrotorConfig, TrackerConfig
+
+# Offsets into the plant's state array (float64).
+STATE_POSITION = 0  # (3,) [m] world ENU
+STATE_VELOCITY = 3  # (3,) [m/s]
+STATE_ACCELERATION = 6  # (3,) [m/s^2] the last step's linear acceleration
+STATE_QUATERNION = 9  # (4,) (w, x, y, z) of R_wb
+STATE_ROTATION = 13  # (9,) R_wb row-major (from the quaternion)
+STATE_BODY_RATES = 22  # (3,) [rad/s]
+STATE_MOTORS = 25  # (4,) rotor thrusts [N]
+STATE_HEADING_RATE = 29  # ZYX yaw rate [rad/s]
+STATE_HEADING_ACCELERATION = 30  # [rad/s^2], the last step's difference
+STATE_TIME = 31  # simulated time [s]
+STATE_SIZE = 32
+
+
+class PlantParameters(NamedTuple):
+    """The numbers :func:`plant_step` needs, from :class:`QuadrotorConfig` (SI units)."""
+
+    mass: float
+    gravity: float
+    inertia_xx: float
+    inertia_yy: float
+    inertia_zz: float
+    lever: float  # [m] rotor to body x / y axis: arm_length / sqrt(2)
+    yaw_moment_coefficient: float
+    drag_xy: float
+    drag_z: float
+    min_motor_thrust: float
+    max_motor_thrust: float
+    motor_time_constant: float
+
+    @classmethod
+    def of(cls, c: QuadrotorConfig) -> PlantParameters:
+        return cls(
+            c.mass, c.gravity, c.inertia_xx, c.inertia_yy, c.inertia_zz,
+            c.arm_length / math.sqrt(2.0), c.yaw_moment_coefficient, c.drag_xy, c.drag_z,
+            c.min_motor_thrust, c.max_motor_thrust, c.motor_time_constant,
+        )  # fmt: skip
+
+
+# Offsets into the tracker's state array (float64), world ENU.
+TRACKER_POSITION = 0  # (3,) [m]
+TRACKER_VELOCITY = 3  # (3,) [m/s]
+TRACKER_ACCELERATION = 6  # (3,) [m/s^2]
+TRACKER_JERK = 9  # (3,) [m/s^3]
+TRACKER_HEADING = 12  # [rad] in [-pi, pi)
+TRACKER_HEADING_RATE = 13  # [rad/s]
+TRACKER_HEADING_ACCELERATION = 14  # [rad/s^2]
+TRACKER_SIZE = 15
+
+# Offsets into the inner loop's own state array (float64); NaN times mean "not yet".
+LOOP_NEXT_CONTROL = 0  # [s] when the tracker and the SE(3) controller run next
+LOOP_LAST_CONTROL = 1  # [s] when they ran last
+LOOP_REFERENCE_TIME = 2  # [s] of the MPC's latest reference
+LOOP_TARGET_VELOCITY = 3  # (3,) [m/s] the MPC's velocity reference
+LOOP_TARGET_HEADING_RATE = 6  # [rad/s]
+LOOP_THRUST = 7  # [N] the SE(3) controller's last collective thrust
+LOOP_RATE_COMMAND = 8  # (3,) [rad/s] its last body-rate command
+LOOP_STARTED = 11  # 1.0 once the tracker started from the UAV's state
+LOOP_INTEGRAL = 12  # (3,) [m/s^2] the controller's integral accelerations
+LOOP_SIZE = 15
+
+_TWO_PI = 2.0 * math.pi
+
+
+class TrackerParameters(NamedTuple):
+    """One MRS constraint set (speed [m/s or rad/s], acceleration, jerk per axis group) and
+    the tracker's shaping gains (:class:`TrackerConfig`)."""
+
+    horizontal_speed: float
+    horizontal_acceleration: float
+    horizontal_jerk: float
+    vertical_speed: float
+    vertical_acceleration: float
+    vertical_jerk: float
+    heading_speed: float
+    heading_acceleration: float
+    heading_jerk: float
+    acceleration_gain: float
+    braking_jerk_fraction: float
+
+    @classmethod
+    def of(cls, config: TrackerConfig, limits: ConstraintSet) -> TrackerParameters:
+        h, v, r = limits.horizontal, limits.vertical, limits.heading
+        return cls(
+            h.speed, h.acceleration, h.jerk, v.speed, v.acceleration, v.jerk,
+            r.speed, r.acceleration, r.jerk, config.acceleration_gain,
+            config.braking_jerk_fraction,
+        )  # fmt: skip
+
+
+class ControllerParameters(NamedTuple):
+    """The SE(3) controller's gains and limits (:class:`ControllerConfig`) and its model of the
+    vehicle (:class:`QuadrotorConfig`)."""
+
+    mass: float
+    gravity: float
+    max_thrust: float
+    min_thrust: float
+    tan_tilt: float
+    min_vertical_force: float
+    kp_xy: float
+    kv_xy: float
+    kp_z: float
+    kv_z: float
+    ki_xy: float
+    ki_z: float
+    integral_limit: float
+    kr_xy: float
+    kr_z: float
+    max_body_rate_xy: float
+    max_body_rate_z: float
+
+    @classmethod
+    def of(cls, c: ControllerConfig, q: QuadrotorConfig) -> ControllerParameters:
+        return cls(
+            q.mass, q.gravity, q.max_total_thrust, q.min_total_thrust, math.tan(c.max_tilt),
+            c.min_vertical_thrust_fraction * q.mass * q.gravity, c.kp_xy, c.kv_xy, c.kp_z,
+            c.kv_z, c.ki_xy, c.ki_z, c.integral_limit, c.kr_xy, c.kr_z, c.max_body_rate_xy,
+            c.max_body_rate_z,
+        )  # fmt: skip
+
+
+class MixerParameters(NamedTuple):
+    """The rate loop's gains [1/s] and the X mixer's model of the vehicle."""
+
+    gain_xy: float
+    gain_z: float
+    inertia_xx: float
+    inertia_yy: float
+    inertia_zz: float
+    lever: float  # [m] arm_length / sqrt(2)
+    yaw_moment_coefficient: float
+    min_motor_thrust: float
+    max_motor_thrust: float
+
+    @classmethod
+    def of(cls, c: ControllerConfig, q: QuadrotorConfig) -> MixerParameters:
+        return cls(
+            c.rate_gain_xy, c.rate_gain_z, q.inertia_xx, q.inertia_yy, q.inertia_zz,
+            q.arm_length / math.sqrt(2.0), q.yaw_moment_coefficient, q.min_motor_thrust,
+            q.max_motor_thrust,
+        )  # fmt: skip
+
+
+class InnerLoopParameters(NamedTuple):
+    """Everything :func:`inner_loop_update` reads: the three stages' parameters, the controller
+    period [s] and the tracker's hover timeout [s]."""
+
+    tracker: TrackerParameters
+    controller: ControllerParameters
+    mixer: MixerParameters
+    period: float
+    hover_timeout: float
+
+
+@compiled
+def set_rotation(s: NDArray[np.float64]) -> None:
+    """R_wb row-major into ``s[STATE_ROTATION:]`` from the unit quaternion in ``s``."""
+    q, r = STATE_QUATERNION, STATE_ROTATION
+    w, x, y, z = s[q], s[q + 1], s[q + 2], s[q + 3]
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz = x * y, x * z, y * z
+    wx, wy, wz = w * x, w * y, w * z
+    s[r], s[r + 1], s[r + 2] = 1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy)
+    s[r + 3], s[r + 4], s[r + 5] = 2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx)
+    s[r + 6], s[r + 7], s[r + 8] = 2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)
+
+
+@compiled
+def heading_of(s: NDArray[np.float64]) -> float:
+    """Yaw about +z [rad] in [-pi, pi] of the plant state ``s``."""
+    return math.atan2(s[STATE_ROTATION + 3], s[STATE_ROTATION])
+
+
+@compiled
+def plant_step(
+    s: NDArray[np.float64], p: PlantParameters, dt: float,
+    c1: float, c2: float, c3: float, c4: float,
+) -> None:  # fmt: skip
+    """Advance the plant state ``s`` in place by ``dt`` [s] with rotor thrust commands
+    ``c1..c4`` [N] (clipped to the rotor limits): the module docstring's integration."""
+    lo, hi = p.min_motor_thrust, p.max_motor_thrust
+    blend = 1.0 - math.exp(-dt / p.motor_time_constant)
+    m = STATE_MOTORS
+    f1 = s[m] + blend * (min(max(c1, lo), hi) - s[m])
+    f2 = s[m + 1] + blend * (min(max(c2, lo), hi) - s[m + 1])
+    f3 = s[m + 2] + blend * (min(max(c3, lo), hi) - s[m + 2])
+    f4 = s[m + 3] + blend * (min(max(c4, lo), hi) - s[m + 3])
+    s[m], s[m + 1], s[m + 2], s[m + 3] = f1, f2, f3, f4
+    thrust = f1 + f2 + f3 + f4
+    tau_x = p.lever * (f1 + f2 - f3 - f4)
+    tau_y = p.lever * (-f1 + f2 + f3 - f4)
+    tau_z = p.yaw_moment_coefficient * (f1 - f2 + f3 - f4)
+
+    # Euler's equation, body frame.
+    jx, jy, jz = p.inertia_xx, p.inertia_yy, p.inertia_zz
+    w = STATE_BODY_RATES
+    rp, rq, rr = s[w], s[w + 1], s[w + 2]
+    rp_new = rp + dt * (tau_x - (jz - jy) * rq * rr) / jx
+    rq_new = rq + dt * (tau_y - (jx - jz) * rr * rp) / jy
+    rr_new = rr + dt * (tau_z - (jy - jx) * rp * rq) / jz
+    s[w], s[w + 1], s[w + 2] = rp_new, rq_new, rr_new
+
+    # Attitude: q <- q * exp(omega dt / 2), exact for constant omega over the step.
+    q = STATE_QUATERNION
+    w0, x0, y0, z0 = s[q], s[q + 1], s[q + 2], s[q + 3]
+    norm = math.sqrt(rp_new * rp_new + rq_new * rq_new + rr_new * rr_new)
+    half = 0.5 * norm * dt
+    if norm > 1e-12:
+        sin_ratio = math.sin(half) / norm
+        dw, dx, dy, dz = math.cos(half), rp_new * sin_ratio, rq_new * sin_ratio, rr_new * sin_ratio
+    else:
+        dw, dx, dy, dz = 1.0, 0.5 * dt * rp_new, 0.5 * dt * rq_new, 0.5 * dt * rr_new
+    qw = w0 * dw - x0 * dx - y0 * dy - z0 * dz
+    qx = w0 * dx + x0 * dw + y0 * dz - z0 * dy
+    qy = w0 * dy - x0 * dz + y0 * dw + z0 * dx
+    qz = w0 * dz + x0 * dy - y0 * dx + z0 * dw
+    inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    s[q], s[q + 1], s[q + 2], s[q + 3] = qw * inv, qx * inv, qy * inv, qz * inv
+    set_rotation(s)
+    r = STATE_ROTATION
+
+    # Translation: thrust along body z, linear drag in the body frame, gravity.
+    v = STATE_VELOCITY
+    vx, vy, vz = s[v], s[v + 1], s[v + 2]
+    bx = s[r] * vx + s[r + 3] * vy + s[r + 6] * vz
+    by = s[r + 1] * vx + s[r + 4] * vy + s[r + 7] * vz
+    bz = s[r + 2] * vx + s[r + 5] * vy + s[r + 8] * vz
+    fbx, fby, fbz = -p.drag_xy * bx, -p.drag_xy * by, thrust - p.drag_z * bz
+    inv_m = 1.0 / p.mass
+    ax = (s[r] * fbx + s[r + 1] * fby + s[r + 2] * fbz) * inv_m
+    ay = (s[r + 3] * fbx + s[r + 4] * fby + s[r + 5] * fbz) * inv_m
+    az = (s[r + 6] * fbx + s[r + 7] * fby + s[r + 8] * fbz) * inv_m - p.gravity
+    a = STATE_ACCELERATION
+    s[a], s[a + 1], s[a + 2] = ax, ay, az
+    vx, vy, vz = vx + dt * ax, vy + dt * ay, vz + dt * az
+    s[v], s[v + 1], s[v + 2] = vx, vy, vz
+    o = STATE_POSITION
+    s[o], s[o + 1], s[o + 2] = s[o] + dt * vx, s[o + 1] + dt * vy, s[o + 2] + dt * vz
+
+    # ZYX yaw rate: (q sin(roll) + r cos(roll)) / cos(pitch).
+    roll = math.atan2(s[r + 7], s[r + 8])
+    cos_pitch = math.hypot(s[r + 7], s[r + 8])
+    heading_rate = (rq_new * math.sin(roll) + rr_new * math.cos(roll)) / max(cos_pitch, 1e-6)
+    s[STATE_HEADING_ACCELERATION] = (heading_rate - s[STATE_HEADING_RATE]) / dt
+    s[STATE_HEADING_RATE] = heading_rate
+    s[STATE_TIME] += dt
+
+
+@compiled
+def _clip(value: float, low: float, high: float) -> float:
+    return low if value < low else high if value > high else value
+
+
+@compiled
+def shape_jerk(
+    error_x: float, error_y: float, acceleration_x: float, acceleration_y: float,
+    max_acceleration: float, max_jerk: float, gain: float, braking_jerk_fraction: float,
+) -> tuple[float, float]:  # fmt: skip
+    """Jerk that steers a reference to a velocity target, from the velocity error e and the
+    acceleration (2-D; a 1-D axis passes 0 for y and gets 0 back).
+
+    The desired acceleration points at e with magnitude min(a_max, sqrt(2 J_b |e|), gain / 4
+    |e|): the square-root branch lets the acceleration ramp to zero at the braking jerk J_b =
+    braking_jerk_fraction * j_max exactly as the error closes (no overshoot), the linear branch
+    makes the loop critically damped near the target. The jerk is gain * (a_des - a), clipped to
+    norm j_max. With gain * dt <= 1 the acceleration stays in the ball of radius a_max (it moves
+    towards a_des, which lies inside it).
+    """
+    error_norm = math.hypot(error_x, error_y)
+    scale = 0.0
+    if error_norm > 0.0:
+        magnitude = min(
+            max_acceleration,
+            math.sqrt(2.0 * braking_jerk_fraction * max_jerk * error_norm),
+            0.25 * gain * error_norm,
+        )
+        scale = magnitude / error_norm
+    jx = gain * (scale * error_x - acceleration_x)
+    jy = gain * (scale * error_y - acceleration_y)
+    jerk_norm = math.hypot(jx, jy)
+    if jerk_norm > max_jerk:
+        shrink = max_jerk / jerk_norm
+        jx, jy = shrink * jx, shrink * jy
+    return jx, jy
+
+
+@compiled
+def tracker_reset(
+    r: NDArray[np.float64], lim: TrackerParameters,
+    position: NDArray[np.float64], velocity: NDArray[np.float64], heading: float,
+) -> None:  # fmt: skip
+    """Start the tracker state ``r`` from the UAV's position [m], velocity [m/s] (clipped to
+    the speed limits) and heading [rad]."""
+    vx, vy, vz = velocity[0], velocity[1], velocity[2]
+    speed = math.hypot(vx, vy)
+    if speed > lim.horizontal_speed:
+        vx, vy = vx * lim.horizontal_speed / speed, vy * lim.horizontal_speed / speed
+    r[:] = 0.0
+    r[TRACKER_POSITION : TRACKER_POSITION + 3] = position
+    v = TRACKER_VELOCITY
+    r[v], r[v + 1], r[v + 2] = vx, vy, _clip(vz, -lim.vertical_speed, lim.vertical_speed)
+    r[TRACKER_HEADING] = (heading + math.pi) % _TWO_PI - math.pi
+
+
+@compiled
+def tracker_step(
+    r: NDArray[np.float64], lim: TrackerParameters, dt: float,
+    target_x: float, target_y: float, target_z: float, heading_rate_target: float,
+) -> None:  # fmt: skip
+    """Advance the tracker state ``r`` by ``dt`` [s] towards the world-frame velocity target
+    [m/s] and heading-rate target [rad/s]; targets beyond the speed limits are clipped first."""
+    h_speed, v_speed, r_speed = lim.horizontal_speed, lim.vertical_speed, lim.heading_speed
+    gain, braking = lim.acceleration_gain, lim.braking_jerk_fraction
+    tx, ty = target_x, target_y
+    speed = math.hypot(tx, ty)
+    if speed > h_speed:
+        tx, ty = tx * h_speed / speed, ty * h_speed / speed
+    tz = _clip(target_z, -v_speed, v_speed)
+    rate_target = _clip(heading_rate_target, -r_speed, r_speed)
+    p, v, a, j = TRACKER_POSITION, TRACKER_VELOCITY, TRACKER_ACCELERATION, TRACKER_JERK
+    vx, vy, vz = r[v], r[v + 1], r[v + 2]
+    ax, ay, az = r[a], r[a + 1], r[a + 2]
+    h_acc, h_jerk = lim.horizontal_acceleration, lim.horizontal_jerk
+    jx, jy = shape_jerk(tx - vx, ty - vy, ax, ay, h_acc, h_jerk, gain, braking)
+    v_acc, v_jerk = lim.vertical_acceleration, lim.vertical_jerk
+    jz = shape_jerk(tz - vz, 0.0, az, 0.0, v_acc, v_jerk, gain, braking)[0]
+    rate, rate_acc = r[TRACKER_HEADING_RATE], r[TRACKER_HEADING_ACCELERATION]
+    r_acc, r_jerk = lim.heading_acceleration, lim.heading_jerk
+    jh = shape_jerk(rate_target - rate, 0.0, rate_acc, 0.0, r_acc, r_jerk, gain, braking)[0]
+    dt2, dt3 = 0.5 * dt * dt, dt * dt * dt / 6.0
+    r[p] = r[p] + dt * vx + dt2 * ax + dt3 * jx
+    r[p + 1] = r[p + 1] + dt * vy + dt2 * ay + dt3 * jy
+    r[p + 2] = r[p + 2] + dt * vz + dt2 * az + dt3 * jz
+    vx, vy, vz = vx + dt * ax + dt2 * jx, vy + dt * ay + dt2 * jy, vz + dt * az + dt2 * jz
+    speed = math.hypot(vx, vy)
+    if speed > h_speed:
+        vx, vy = vx * h_speed / speed, vy * h_speed / speed
+    r[v], r[v + 1], r[v + 2] = vx, vy, _clip(vz, -v_speed, v_speed)
+    r[a], r[a + 1], r[a + 2] = ax + dt * jx, ay + dt * jy, az + dt * jz
+    r[j], r[j + 1], r[j + 2] = jx, jy, jz
+    heading = r[TRACKER_HEADING] + dt * rate + dt2 * rate_acc + dt3 * jh
+    if not -math.pi <= heading < math.pi:
+        heading = (heading + math.pi) % _TWO_PI - math.pi
+    r[TRACKER_HEADING] = heading
+    rate += dt * rate_acc + dt2 * jh
+    r[TRACKER_HEADING_RATE] = _clip(rate, -r_speed, r_speed)
+    r[TRACKER_HEADING_ACCELERATION] = rate_acc + dt * jh
+
+
+@compiled
+def se3_control(
+    integral: NDArray[np.float64], c: ControllerParameters, dt: float,
+    reference: NDArray[np.float64], position: NDArray[np.float64],
+    velocity: NDArray[np.float64], rotation: NDArray[np.float64],
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """One SE(3) control step of ``dt`` [s] (module docstring, stage 2) towards the tracker
+    state ``reference``; ``rotation`` is R_wb row-major (9,); ``integral`` (3,) [m/s^2] is
+    updated in place.
+
+    Returns (collective thrust [N], body-rate command p, q, r [rad/s]).
+    """
+    p, v = TRACKER_POSITION, TRACKER_VELOCITY
+    ex, ey = reference[p] - position[0], reference[p + 1] - position[1]
+    ez = reference[p + 2] - position[2]
+    evx, evy = reference[v] - velocity[0], reference[v + 1] - velocity[1]
+    evz = reference[v + 2] - velocity[2]
+    limit = c.integral_limit
+    ix = _clip(integral[0] + c.ki_xy * ex * dt, -limit, limit)
+    iy = _clip(integral[1] + c.ki_xy * ey * dt, -limit, limit)
+    iz = _clip(integral[2] + c.ki_z * ez * dt, -limit, limit)
+    integral[0], integral[1], integral[2] = ix, iy, iz
+    m, a = c.mass, TRACKER_ACCELERATION
+    fx = m * (c.kp_xy * ex + c.kv_xy * evx + reference[a] + ix)
+    fy = m * (c.kp_xy * ey + c.kv_xy * evy + reference[a + 1] + iy)
+    fz = m * (c.kp_z * ez + c.kv_z * evz + reference[a + 2] + iz + c.gravity)
+
+    # Saturation, altitude first: vertical force within limits, then the horizontal force
+    # within the tilt limit and the thrust left over.
+    fz = _clip(fz, c.min_vertical_force, c.max_thrust)
+    horizontal = math.hypot(fx, fy)
+    horizontal_max = min(fz * c.tan_tilt, math.sqrt(max(0.0, c.max_thrust**2 - fz * fz)))
+    saturated = horizontal > horizontal_max
+    if saturated:
+        fx, fy = fx * horizontal_max / horizontal, fy * horizontal_max / horizontal
+    f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+    b3x, b3y, b3z = fx / f_norm, fy / f_norm, fz / f_norm
+
+    # Desired attitude R_d = [b1 b2 b3]: b3 along F, b1 closest to the reference heading.
+    heading = reference[TRACKER_HEADING]
+    ch, sh = math.cos(heading), math.sin(heading)
+    b2x, b2y, b2z = -b3z * sh, b3z * ch, b3x * sh - b3y * ch  # b3 x (cos, sin, 0)
+    n2 = math.sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
+    b2x, b2y, b2z = b2x / n2, b2y / n2, b2z / n2
+    b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
+
+    # e_R = vee(R_d^T R - R^T R_d) / 2; M = R_d^T R, M_ij = b_i . (column j of R).
+    r = rotation
+    m01 = b1x * r[1] + b1y * r[4] + b1z * r[7]
+    m02 = b1x * r[2] + b1y * r[5] + b1z * r[8]
+    m10 = b2x * r[0] + b2y * r[3] + b2z * r[6]
+    m12 = b2x * r[2] + b2y * r[5] + b2z * r[8]
+    m20 = b3x * r[0] + b3y * r[3] + b3z * r[6]
+    m21 = b3x * r[1] + b3y * r[4] + b3z * r[7]
+    erx, ery, erz = 0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)
+    thrust = _clip(fx * r[2] + fy * r[5] + fz * r[8], c.min_thrust, c.max_thrust)
+
+    # Feed-forward: the tilt rate that the reference jerk asks for (db3/dt = m j_perp / |F|,
+    # omega_x = -b2 . db3/dt, omega_y = b1 . db3/dt), unless the force is saturated, and the
+    # heading rate as a world-z rate in the body frame (R^T e3).
+    ffx = ffy = 0.0
+    if not saturated:
+        j = TRACKER_JERK
+        jx, jy = m * reference[j] / f_norm, m * reference[j + 1] / f_norm
+        jz = m * reference[j + 2] / f_norm
+        ffx = -(b2x * jx + b2y * jy + b2z * jz)
+        ffy = b1x * jx + b1y * jy + b1z * jz
+    rate = reference[TRACKER_HEADING_RATE]
+    max_xy, max_z = c.max_body_rate_xy, c.max_body_rate_z
+    wx = _clip(-c.kr_xy * erx + ffx + rate * r[6], -max_xy, max_xy)
+    wy = _clip(-c.kr_xy * ery + ffy + rate * r[7], -max_xy, max_xy)
+    wz = _clip(-c.kr_z * erz + rate * r[8], -max_z, max_z)
+    return thrust, wx, wy, wz
+
+
+@compiled
+def mix_rotors(
+    c: MixerParameters, thrust: float, command_p: float, command_q: float, command_r: float,
+    body_rates: NDArray[np.float64],
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """Rotor thrusts [N] that give ``thrust`` [N] and the torque tracking the body-rate command
+    [rad/s] (module docstring, stage 3).
+
+    When the rotors saturate, roll/pitch torque is kept before yaw torque and the collective
+    is shifted (then the roll/pitch torque scaled) to fit the rotor limits.
+    """
+    jx, jy, jz = c.inertia_xx, c.inertia_yy, c.inertia_zz
+    p, q, r = body_rates[0], body_rates[1], body_rates[2]
+    tau_x = jx * c.gain_xy * (command_p - p) + (jz - jy) * q * r
+    tau_y = jy * c.gain_xy * (command_q - q) + (jx - jz) * r * p
+    tau_z = jz * c.gain_z * (command_r - r) + (jy - jx) * p * q
+    cx, cy = tau_x / (4.0 * c.lever), tau_y / (4.0 * c.lever)
+    cz = tau_z / (4.0 * c.yaw_moment_coefficient)
+    u1, u2, u3, u4 = cx - cy, cx + cy, -cx + cy, -cx - cy
+    lo, hi = c.min_motor_thrust, c.max_motor_thrust
+    u_min, u_max = min(u1, u2, u3, u4), max(u1, u2, u3, u4)
+    if u_max - u_min > hi - lo:
+        shrink = (hi - lo) / (u_max - u_min)
+        u1, u2, u3, u4 = u1 * shrink, u2 * shrink, u3 * shrink, u4 * shrink
+        u_min, u_max = u_min * shrink, u_max * shrink
+    base = 0.25 * thrust
+    if base > hi - u_max:
+        base = hi - u_max
+    if base < lo - u_min:
+        base = lo - u_min
+    f1, f2, f3, f4 = base + u1, base + u2, base + u3, base + u4
+    # Rotors 1 and 3 take +cz, 2 and 4 take -cz: the largest yaw share that fits.
+    if cz > 0.0:
+        room = min(hi - f1, hi - f3, f2 - lo, f4 - lo)
+    else:
+        room = min(f1 - lo, f3 - lo, hi - f2, hi - f4)
+    if abs(cz) > room:
+        cz = math.copysign(max(room, 0.0), cz)
+    return f1 + cz, f2 - cz, f3 + cz, f4 - cz
+
+
+@compiled
+def inner_loop_update(
+    loop: NDArray[np.float64], reference: NDArray[np.float64], c: InnerLoopParameters,
+    t: float, position: NDArray[np.float64], velocity: NDArray[np.float64],
+    rotation: NDArray[np.float64], body_rates: NDArray[np.float64],
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """Rotor thrust commands [N] for the plant at time ``t`` [s] (R_wb row-major (9,), the rest
+    (3,) each); call it every plant step. The tracker (state ``reference``) and the SE(3)
+    controller run when their period has elapsed; ``loop`` is the ``LOOP_*`` state."""
+    if loop[LOOP_STARTED] == 0.0:
+        tracker_reset(
+            reference, c.tracker, position, velocity, math.atan2(rotation[3], rotation[0])
+        )
+        loop[LOOP_INTEGRAL : LOOP_INTEGRAL + 3] = 0.0
+        loop[LOOP_STARTED] = 1.0
+    if t >= loop[LOOP_NEXT_CONTROL] - 1e-9:
+        last = loop[LOOP_LAST_CONTROL]
+        if math.isnan(last):
+            dt = c.period
+            loop[LOOP_NEXT_CONTROL] = t + c.period
+        else:
+            dt = max(t - last, 1e-6)
+            since = t - loop[LOOP_REFERENCE_TIME]
+            if since <= c.hover_timeout:  # False while there is no reference (NaN)
+                target = LOOP_TARGET_VELOCITY
+                tracker_step(
+                    reference, c.tracker, dt, loop[target], loop[target + 1], loop[target + 2],
+                    loop[LOOP_TARGET_HEADING_RATE],
+                )  # fmt: skip
+            else:
+                tracker_step(reference, c.tracker, dt, 0.0, 0.0, 0.0, 0.0)
+            loop[LOOP_NEXT_CONTROL] += c.period
+            if loop[LOOP_NEXT_CONTROL] <= t:
+                loop[LOOP_NEXT_CONTROL] = t + c.period
+        integral = loop[LOOP_INTEGRAL : LOOP_INTEGRAL + 3]
+        thrust, wx, wy, wz = se3_control(
+            integral, c.controller, dt, reference, position, velocity, rotation
+        )
+        w = LOOP_RATE_COMMAND
+        loop[LOOP_THRUST], loop[w], loop[w + 1], loop[w + 2] = thrust, wx, wy, wz
+        loop[LOOP_LAST_CONTROL] = t
+    w = LOOP_RATE_COMMAND
+    return mix_rotors(c.mixer, loop[LOOP_THRUST], loop[w], loop[w + 1], loop[w + 2], body_rates)
+
+
+@compiled
+def _plant_and_loop_step(
+    plant: NDArray[np.float64], plant_parameters: PlantParameters, loop: NDArray[np.float64],
+    reference: NDArray[np.float64], loop_parameters: InnerLoopParameters, dt: float,
+) -> bool:  # fmt: skip
+    """One plant step of ``dt`` [s] with the inner loop's commands; False (nothing stepped) when
+    a command is not finite."""
+    f1, f2, f3, f4 = inner_loop_update(
+        loop, reference, loop_parameters, plant[STATE_TIME],
+        plant[STATE_POSITION : STATE_POSITION + 3], plant[STATE_VELOCITY : STATE_VELOCITY + 3],
+        plant[STATE_ROTATION : STATE_ROTATION + 9], plant[STATE_BODY_RATES : STATE_BODY_RATES + 3],
+    )  # fmt: skip
+    if not (math.isfinite(f1) and math.isfinite(f2) and math.isfinite(f3) and math.isfinite(f4)):
+        return False
+    plant_step(plant, plant_parameters, dt, f1, f2, f3, f4)
+    return True
+
+
+@compiled
+def advance_uav(
+    plant: NDArray[np.float64], plant_parameters: PlantParameters, loop: NDArray[np.float64],
+    reference: NDArray[np.float64], loop_parameters: InnerLoopParameters, dt: float,
+    until_t: float,
+) -> bool:  # fmt: skip
+    """Step plant and inner loop at ``dt`` [s] until ``until_t`` [s] (a last shorter step lands
+    on it exactly); False when the inner loop's rotor commands stopped being finite."""
+    steps = math.floor((until_t - plant[STATE_TIME]) / dt + 1e-9)
+    for _ in range(steps):
+        if not _plant_and_loop_step(plant, plant_parameters, loop, reference, loop_parameters, dt):
+            return False
+    rest = until_t - plant[STATE_TIME]
+    if rest > 1e-9:
+        if not _plant_and_loop_step(
+            plant, plant_parameters, loop, reference, loop_parameters, rest
+        ):
+            return False
+    plant[STATE_TIME] = max(plant[STATE_TIME], until_t)
+    return True
