@@ -95,7 +95,7 @@ def test_seeds_and_sea_states():
         WaveField().deck_motion([0.0, 1.0], [0.0, float("nan")], 0.0, 0.0)
 
 
-def test_scalar_deck_state_equals_the_vectorised_deck_motion():
+def test_scalar_deck_state_and_elevation_equal_the_vectorised_ones():
     field = WaveField(sea_state("rough"), seed=9)
     rng = np.random.default_rng(0)
     for t, x, y, h, vx, vy in zip(*(rng.uniform(-5, 50, 20) for _ in range(6)), strict=True):
@@ -103,3 +103,5 @@ def test_scalar_deck_state_equals_the_vectorised_deck_motion():
         scalar = field.deck_state(t, x, y, h, vx, vy)
         expected = (vector.z[0], vector.vz[0], vector.roll[0], vector.pitch[0])
         assert scalar == pytest.approx(expected, abs=1e-12)
+        elevation = float(field.elevation(t, x, y))
+        assert field.elevation_at(t, x, y) == pytest.approx(elevation, abs=1e-12)

@@ -22,10 +22,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.compiled import compiled
 from curvitrack.control.uav_model import N_STATES
 from curvitrack.control.uav_model import UavState as S
 from curvitrack.errors import InputError
-from curvitrack.geometry import unwrap_headings
 
 if TYPE_CHECKING:
     from curvitrack.control.mission import DeckForecast
@@ -105,31 +105,68 @@ def track_deck(
     n = len(forecast)
     height, rate = _profile_column("height", height, n), _profile_column("rate", rate, n)
     ref = np.zeros((n, N_STATES))
-    ref[:, S.X], ref[:, S.VX] = forecast.x, forecast.vx
-    ref[:, S.Y], ref[:, S.VY] = forecast.y, forecast.vy
-    ref[:, S.Z], ref[:, S.VZ] = forecast.z + height, forecast.vz + rate
-    ref[:, S.HEADING] = unwrap_headings(uav_heading, forecast.heading)
-    ref[:, S.HEADING_RATE] = forecast.heading_rate
-    if n > 1:
-        rates = np.stack((forecast.vx, forecast.vy, forecast.vz, forecast.heading_rate), axis=1)
-        ref[:, [S.AX, S.AY, S.AZ, S.HEADING_ACC]] = _differentiate(rates, forecast.t)
+    f = forecast
+    _fill_reference(
+        ref, f.t, (f.x, f.vx, f.y, f.vy, f.z, f.vz, f.heading, f.heading_rate),
+        float(uav_heading), height, rate,
+    )  # fmt: skip
     return ref
 
 
-def _differentiate(values: Array, t: Array) -> Array:
-    """d values / dt (N, k) over the times ``t`` (N,) (N >= 2): central differences inside,
-    one-sided at the ends (what ``np.gradient`` gives for even steps, at a fraction of its cost)."""
-    out = np.empty_like(values)
-    out[1:-1] = (values[2:] - values[:-2]) / (t[2:] - t[:-2])[:, None]
-    out[0] = (values[1] - values[0]) / (t[1] - t[0])
-    out[-1] = (values[-1] - values[-2]) / (t[-1] - t[-2])
-    return out
+# The reference rows' columns (UavState), as plain ints for the compiled code.
+_COLUMNS = tuple(
+    int(c) for c in (S.X, S.VX, S.AX, S.Y, S.VY, S.AY, S.Z, S.VZ, S.AZ, S.HEADING,
+                     S.HEADING_RATE, S.HEADING_ACC)
+)  # fmt: skip
+_X, _VX, _AX, _Y, _VY, _AY, _Z, _VZ, _AZ, _HEADING, _HEADING_RATE, _HEADING_ACC = _COLUMNS
 
 
-def _profile_column(name: str, value: ArrayLike, n: int) -> Array | float:
-    """``value`` as a finite float or an (n,) column."""
+@compiled
+def _fill_reference(
+    ref: Array, t: Array, deck: tuple[Array, Array, Array, Array, Array, Array, Array, Array],
+    uav_heading: float, height: Array, rate: Array,
+) -> None:  # fmt: skip
+    """:func:`track_deck`'s rows into ``ref`` (N, 12) from the forecast's times ``t`` and its
+    (x, vx, y, vy, z, vz, heading, heading rate) columns ``deck``.
+
+    The headings are unwrapped as :func:`~curvitrack.geometry.unwrap_headings` does; the
+    accelerations are central differences of the rates inside, one-sided at the ends (what
+    ``np.gradient`` gives for even steps).
+    """
+    x, vx, y, vy, z, vz, heading, heading_rate = deck
+    n = len(t)
+    continuous = True
+    previous = uav_heading
+    for i in range(n):
+        ref[i, _X], ref[i, _VX] = x[i], vx[i]
+        ref[i, _Y], ref[i, _VY] = y[i], vy[i]
+        ref[i, _Z], ref[i, _VZ] = z[i] + height[i], vz[i] + rate[i]
+        ref[i, _HEADING], ref[i, _HEADING_RATE] = heading[i], heading_rate[i]
+        step = heading[i] - previous
+        continuous = continuous and -3.0 < step < 3.0
+        previous = heading[i]
+    if not continuous:  # the start plus the running sum of the wrapped steps
+        turned = 0.0
+        previous = uav_heading
+        for i in range(n):
+            turned += (heading[i] - previous + math.pi) % (2.0 * math.pi) - math.pi
+            previous = heading[i]
+            ref[i, _HEADING] = uav_heading + turned
+    if n < 2:
+        return
+    for i in range(n):
+        low, high = max(i - 1, 0), min(i + 1, n - 1)
+        span = t[high] - t[low]
+        ref[i, _AX] = (vx[high] - vx[low]) / span
+        ref[i, _AY] = (vy[high] - vy[low]) / span
+        ref[i, _AZ] = (vz[high] - vz[low]) / span
+        ref[i, _HEADING_ACC] = (heading_rate[high] - heading_rate[low]) / span
+
+
+def _profile_column(name: str, value: ArrayLike, n: int) -> Array:
+    """``value`` (a number or (n,) numbers) as a finite (n,) column."""
     if isinstance(value, float | int) and math.isfinite(value):
-        return float(value)
+        return np.full(n, float(value))
     try:
         column = np.broadcast_to(np.asarray(value, dtype=float), (n,))
     except (TypeError, ValueError):

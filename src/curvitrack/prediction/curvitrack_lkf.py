@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from curvitrack.compiled import compiled
-from curvitrack.geometry import world_to_body_xy, wrap_to_pi
+from curvitrack.geometry import world_to_body_xy
 from curvitrack.prediction.base import (
     ACCEPTED,
     GATED,
@@ -280,20 +280,19 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
         step = self.config.prediction_step_s
         n_steps, position = grid_steps(horizons, step)
         px, py, pz, heading0, vx, vy, vz, rate = x.tolist()
-        surge, sway = (float(v) for v in world_to_body_xy(heading0, vx, vy))
+        cos, sin = math.cos(heading0), math.sin(heading0)
+        surge, sway = cos * vx + sin * vy, cos * vy - sin * vx  # world_to_body_xy on floats
         keep = math.exp(-self._rate * step)
         if self._hold_surge:
             steady = -surge * (self._crab + rate / self._rate)
-            body = surge + 1j * (steady + (sway - steady) * keep ** np.arange(n_steps + 1))
+            body = _held_surge_body(surge, sway, steady, keep, n_steps)
         else:
             body = _body_velocities(surge, sway, rate * step, keep, n_steps)
         n = len(horizons)
         pose, velocity = np.empty((n, 4)), np.empty((n, 4))
-        _planar_forecast(px, py, heading0, rate * step, body, step, position, pose, velocity)
-        pose[:, 2] = pz + vz * horizons
-        pose[:, 3] = wrap_to_pi(heading0 + rate * horizons)
-        velocity[:, 2] = vz
-        velocity[:, 3] = rate
+        _fill_forecast(
+            (px, py, pz, heading0), vz, rate, body, step, horizons, position, pose, velocity
+        )
         return PosePrediction(t + horizons, pose, velocity, self._pose_covariance(P, position))
 
 
@@ -328,17 +327,36 @@ def _body_velocities(surge: float, sway: float, turn: float, keep: float, n_step
 
 
 @compiled
-def _planar_forecast(
-    x: float, y: float, heading: float, turn: float, body: NDArray[np.complex128], step: float,
-    position: Array, pose: Array, velocity: Array,
-) -> None:  # fmt: skip
-    """Horizontal position [m] and velocity [m/s] at ``position`` (fractional model steps, (N,))
-    into columns 0-1 of ``pose`` and ``velocity`` (N, 4), from the body velocities ``body`` at
-    steps 0..K (``surge_k + i sway_k``), the heading now [rad] and its change per step ``turn``.
+def _held_surge_body(
+    surge: float, sway: float, steady: float, keep: float, n_steps: int
+) -> NDArray[np.complex128]:
+    """Body-frame velocity [m/s] at steps 0..N with the surge held: the sway relaxes to its
+    ``steady`` value, ``keep`` (= exp(-Ky dt)) of the difference surviving each step. Returns
+    ``surge + i sway_k``, shape (N + 1,)."""
+    body = np.empty(n_steps + 1, dtype=np.complex128)
+    for k in range(n_steps + 1):
+        body[k] = complex(surge, steady + (sway - steady) * keep**k)
+    return body
 
-    The world velocity is ``e^(i (heading + k turn)) body_k``; positions are piecewise linear
-    between model steps (p(k+1) = p(k) + dt v(k)), velocities linear between steps.
+
+@compiled
+def _fill_forecast(
+    start: tuple[float, float, float, float], vz: float, rate: float,
+    body: NDArray[np.complex128], step: float, horizons: Array, position: Array, pose: Array,
+    velocity: Array,
+) -> None:  # fmt: skip
+    """The forecast's rows (N, 4) into ``pose`` (x, y, z [m], heading [rad] in [-pi, pi)) and
+    ``velocity`` (their rates) at ``horizons`` [s], i.e. at ``position`` (fractional model
+    steps of ``step`` [s]), from the pose now ``start`` (x, y, z, heading), the vertical speed
+    [m/s], the heading rate [rad/s] and the body velocities ``body`` at steps 0..K
+    (``surge_k + i sway_k``).
+
+    The world velocity is ``e^(i (heading + k rate step)) body_k``; positions are piecewise
+    linear between model steps (p(k+1) = p(k) + dt v(k)), velocities linear between steps;
+    z and the heading change at constant rates.
     """
+    x, y, z, heading = start
+    turn = rate * step
     n_steps = len(body) - 1
     world = np.empty(n_steps + 1, dtype=np.complex128)
     travelled = np.empty(n_steps + 1, dtype=np.complex128)  # sum of world[0..k]
@@ -354,4 +372,7 @@ def _planar_forecast(
         moved = step * (travelled[low] + (frac - 1.0) * at_low)
         speed = at_low + frac * (world[low + 1] - at_low)
         pose[j, 0], pose[j, 1] = x + moved.real, y + moved.imag
+        pose[j, 2] = z + vz * horizons[j]
+        pose[j, 3] = (heading + rate * horizons[j] + math.pi) % (2.0 * math.pi) - math.pi
         velocity[j, 0], velocity[j, 1] = speed.real, speed.imag
+        velocity[j, 2], velocity[j, 3] = vz, rate

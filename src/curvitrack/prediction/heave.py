@@ -72,7 +72,9 @@ class HeavePredictor:
         self._t0 = 0.0
         self._last_fit = -math.inf
         self.t: float | None = None
-        self._recent: deque[tuple[float, float]] = deque()  # the nowcast's samples (t, z)
+        # The nowcast's sample times [s] and heights [m].
+        self._recent_times: deque[float] = deque()
+        self._recent_heights: deque[float] = deque()
         # What predict derives from the samples alone, computed once per sample: the held
         # (mean, std) while no modes are identified, the nowcast's (level, rate) or None.
         self._held: tuple[float, float] | None = None
@@ -91,7 +93,8 @@ class HeavePredictor:
         if last is not None and t - last > c.reinit_gap_s:
             self._times.clear()
             self._heights.clear()
-            self._recent.clear()
+            self._recent_times.clear()
+            self._recent_heights.clear()
             self._fit = None
             self.frequencies = np.empty(0)
             self._last_fit = -math.inf
@@ -123,9 +126,12 @@ class HeavePredictor:
         while times[0] < t - c.window_s:
             times.popleft()
             heights.popleft()
-        self._recent.append((t, z))
-        while self._recent[0][0] < t - c.nowcast_window_s:
-            self._recent.popleft()
+        recent_times, recent_heights = self._recent_times, self._recent_heights
+        recent_times.append(t)
+        recent_heights.append(z)
+        while recent_times[0] < t - c.nowcast_window_s:
+            recent_times.popleft()
+            recent_heights.popleft()
         span = t - times[0]
         needed = 1.0 / c.min_frequency_hz - 0.5 / c.resample_rate_hz
         if t - self._last_fit >= c.refit_interval_s and span >= needed:
@@ -232,9 +238,11 @@ class HeavePredictor:
         to fit it."""
         c = self.config
         order = c.nowcast_order
-        if c.nowcast_window_s <= 0.0 or len(self._recent) < order + 2:
+        n = len(self._recent_times)
+        if c.nowcast_window_s <= 0.0 or n < order + 2:
             return None
-        times, values = np.array(self._recent).T
+        times = np.fromiter(self._recent_times, float, n)
+        values = np.fromiter(self._recent_heights, float, n)
         level, rate = _nowcast_fit(
             times, values, self.frequencies, theta, self._t0, now, order, c.measurement_std
         )

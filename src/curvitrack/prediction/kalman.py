@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from scipy.linalg.lapack import dposv
 from scipy.stats import chi2
 
+from curvitrack.compiled import compiled
 from curvitrack.geometry import wrap_to_pi
 
 Array = NDArray[np.float64]
@@ -55,8 +56,11 @@ def gated_update(
     _, solved, info = dposv(S, rhs)
     if info != 0:
         solved = np.linalg.solve(S, rhs)
-    with np.errstate(over="ignore", invalid="ignore"):  # a wild value: d2 = inf, rejected
-        d2 = float(y.dot(solved[:, 0]))
+    # y' S^-1 y on Python floats: a wild value overflows to d2 = inf (rejected) without the
+    # warning numpy would raise, and without the cost of np.errstate
+    d2 = 0.0
+    for innovation, weighted in zip(y.tolist(), solved[:, 0].tolist(), strict=True):
+        d2 += innovation * weighted
     if not d2 <= threshold:  # also catches NaN
         return d2
     x_new = x + C.dot(solved[:, 0])
@@ -86,10 +90,12 @@ def selected_update(
     return gated_update(x, P, y, S, C, threshold)
 
 
+@compiled
 def constant_velocity_pose_covariance(
     P_pp: Array, P_pv: Array, P_vv: Array, Q_pp: Array, Q_vv: Array, step: float, steps: Array
 ) -> Array:
-    """Pose covariance after ``k`` steps of a constant-velocity model, for every ``k`` in ``steps``.
+    """Pose covariance after ``k`` steps of a constant-velocity model, for every ``k`` in ``steps``
+    (float64 (N,)).
 
     With ``A^k = [[I, k dt I], [0, I]]`` and per-step noise ``diag(Q_pp, Q_vv)`` the pose block is
     ``P_pp + T (P_pv + P_pv^T) + T^2 P_vv + k Q_pp + dt^2 (k-1) k (2k-1)/6 Q_vv`` with ``T = k dt``:
@@ -97,13 +103,16 @@ def constant_velocity_pose_covariance(
     smoothly between steps). Returns shape (len(steps), n, n).
     """
     n = len(P_pp)
-    k = np.asarray(steps, dtype=float)
-    T = k * step
-    coefficients = np.empty((len(k), 5))
-    coefficients[:, 0] = 1.0
-    coefficients[:, 1] = T
-    coefficients[:, 2] = T * T
-    coefficients[:, 3] = k
-    coefficients[:, 4] = (step * step / 6.0) * (k - 1.0) * k * (2.0 * k - 1.0)
-    blocks = np.array((P_pp, P_pv + P_pv.T, P_vv, Q_pp, Q_vv)).reshape(5, n * n)
-    return coefficients.dot(blocks).reshape(len(k), n, n)
+    out = np.empty((len(steps), n, n))
+    for i in range(len(steps)):
+        k = steps[i]
+        T = k * step
+        T2 = T * T
+        growth = (step * step / 6.0) * (k - 1.0) * k * (2.0 * k - 1.0)
+        for a in range(n):
+            for b in range(n):
+                out[i, a, b] = (
+                    P_pp[a, b] + T * (P_pv[a, b] + P_pv[b, a]) + T2 * P_vv[a, b]
+                    + k * Q_pp[a, b] + growth * Q_vv[a, b]
+                )  # fmt: skip
+    return out

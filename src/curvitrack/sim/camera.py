@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.compiled import compiled
 from curvitrack.errors import InputError
-from curvitrack.geometry import body_to_world_xy, world_to_body_xy, wrap_to_pi
+from curvitrack.geometry import world_to_body_xy, wrap_to_pi
 from curvitrack.sim.sensor_config import CameraConfig, FollowerCameraConfig
 from curvitrack.sim.trajectory import VesselTrajectory
 
@@ -117,18 +118,81 @@ class PinholeCamera:
         """
         centre = np.atleast_2d(_points("marker_position", marker_position))
         heading = np.atleast_1d(_finite("marker_heading", marker_heading))
-        d = np.atleast_2d(to_body_frame(camera.position, camera.orientation, centre))
-        distance = np.linalg.norm(d, axis=-1)
-        seen = self.in_image(d) & (distance <= self.config.max_range)
-        if self.config.require_corners:
-            half = self.config.marker_size / 2.0
-            for sx, sy in ((1, 1), (1, -1), (-1, -1), (-1, 1)):
-                ox, oy = body_to_world_xy(heading, sx * half, sy * half)
-                corner = centre + np.stack(np.broadcast_arrays(ox, oy, 0.0 * ox), axis=-1)
-                seen &= self.in_image(
-                    np.atleast_2d(to_body_frame(camera.position, camera.orientation, corner))
+        position = np.atleast_2d(_points("camera_position", camera.position))
+        orientation = _finite("camera orientation", camera.orientation)
+        if orientation.ndim >= 2:
+            if orientation.shape[-2:] != (3, 3) or orientation.ndim > 3:
+                raise InputError(
+                    f"camera rotation must be (3, 3) or (N, 3, 3), got {orientation.shape}"
                 )
-        return seen, distance
+            rotation = orientation.reshape(-1, 3, 3)
+        else:
+            rotation = _yaw_rotations(np.atleast_1d(orientation))
+        rows = {len(centre), len(heading), len(position), len(rotation)} - {1}
+        if len(rows) > 1 or heading.ndim > 1:
+            raise InputError(
+                f"marker and camera rows do not match: {len(centre)} marker positions, "
+                f"{len(heading)} headings, {len(position)} camera positions, "
+                f"{len(rotation)} orientations"
+            )
+        c = self.config
+        half = c.marker_size / 2.0 if c.require_corners else -1.0
+        return _marker_visibility(
+            centre, heading, position, rotation, self._tan_forward, self._tan_lateral,
+            c.max_range, half, rows.pop() if rows else 1,
+        )  # fmt: skip
+
+
+def _yaw_rotations(yaw: NDArray[np.float64]) -> NDArray[np.float64]:
+    """R_wb (N, 3, 3) of level bodies with headings ``yaw`` [rad] (N,)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    rotation = np.zeros((len(yaw), 3, 3))
+    rotation[:, 0, 0], rotation[:, 0, 1] = c, -s
+    rotation[:, 1, 0], rotation[:, 1, 1] = s, c
+    rotation[:, 2, 2] = 1.0
+    return rotation
+
+
+@compiled
+def _in_image(
+    rotation: NDArray[np.float64], camera: NDArray[np.float64], x: float, y: float, z: float,
+    tan_forward: float, tan_lateral: float,
+) -> tuple[bool, float]:  # fmt: skip
+    """Whether the world point (x, y, z) [m] projects inside the image of the camera at
+    ``camera`` (3,) with body rotation R_wb ``rotation`` (3, 3), and its distance [m]."""
+    dx, dy, dz = x - camera[0], y - camera[1], z - camera[2]
+    bx = rotation[0, 0] * dx + rotation[1, 0] * dy + rotation[2, 0] * dz
+    by = rotation[0, 1] * dx + rotation[1, 1] * dy + rotation[2, 1] * dz
+    bz = rotation[0, 2] * dx + rotation[1, 2] * dy + rotation[2, 2] * dz
+    depth = -bz
+    inside = depth > 0.0 and abs(bx) <= tan_forward * depth and abs(by) <= tan_lateral * depth
+    return inside, math.sqrt(bx * bx + by * by + bz * bz)
+
+
+@compiled
+def _marker_visibility(
+    centre: NDArray[np.float64], heading: NDArray[np.float64], position: NDArray[np.float64],
+    rotation: NDArray[np.float64], tan_forward: float, tan_lateral: float, max_range: float,
+    half: float, n: int,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:  # fmt: skip
+    """:meth:`PinholeCamera.marker_visible` on rows that are 1 or ``n`` long (broadcast);
+    ``half`` is half the marker's side [m], negative when the corners are not required."""
+    seen, distance = np.empty(n, dtype=np.bool_), np.empty(n)
+    for i in range(n):
+        p = centre[i if len(centre) > 1 else 0]
+        h = heading[i if len(heading) > 1 else 0]
+        c = position[i if len(position) > 1 else 0]
+        r = rotation[i if len(rotation) > 1 else 0]
+        inside, distance[i] = _in_image(r, c, p[0], p[1], p[2], tan_forward, tan_lateral)
+        inside = inside and distance[i] <= max_range
+        if half >= 0.0:
+            ch, sh = math.cos(h), math.sin(h)
+            for sx, sy in ((1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0)):
+                ox, oy = ch * sx * half - sh * sy * half, sh * sx * half + ch * sy * half
+                corner = _in_image(r, c, p[0] + ox, p[1] + oy, p[2], tan_forward, tan_lateral)
+                inside = inside and corner[0]
+        seen[i] = inside
+    return seen, distance
 
 
 class FollowerCamera:

@@ -142,7 +142,7 @@ class ChaseWorld:
 
     def water_elevation(self, x: float, y: float) -> float:
         """The water surface height [m] at (x, y) now."""
-        return float(self.waves.elevation(self.t, x, y))
+        return self.waves.elevation_at(self.t, float(x), float(y))
 
     def deck_pose(self) -> tuple[tuple[float, float, float], NDArray[np.float64]]:
         """Deck centre position [m] and rotation (body to world) now."""

@@ -34,6 +34,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.compiled import compiled
 from curvitrack.errors import InputError
 from curvitrack.geometry import world_to_body_xy, wrap_to_pi
 from curvitrack.io.poselog import PoseLog
@@ -124,11 +125,6 @@ def _times(name: str, t: ArrayLike) -> NDArray[np.float64]:
     return times
 
 
-def _range_sigma(a: float, b: float, distance: NDArray[np.float64]) -> NDArray[np.float64]:
-    """sigma(d) = a + b d^2 [unit of a]."""
-    return a + b * distance**2
-
-
 class PoseSensor:
     """A camera-based deck pose sensor (AprilTag, UVDAR); see the module docstring for the model."""
 
@@ -192,25 +188,43 @@ class PoseSensor:
         c = self.config
         uniform = self.rng.random((n, 4))
         normal = self.rng.standard_normal((n, 4))
-        detected = seen & (uniform[:, 0] < c.detection_probability)
-        position_sigma = _range_sigma(c.position_sigma_a, c.position_sigma_b, distance)
-        heading_noise = normal[:, 3] * _range_sigma(c.heading_sigma_a, c.heading_sigma_b, distance)
-        magnitude = (
-            c.heading_outlier_min + (c.heading_outlier_max - c.heading_outlier_min) * uniform[:, 2]
-        )
-        outlier_error = np.where(uniform[:, 3] < 0.5, -magnitude, magnitude)
-        heading_noise = np.where(
-            uniform[:, 1] < c.heading_outlier_probability, outlier_error, heading_noise
-        )
-        noisy = position + normal[:, :3] * position_sigma[:, None]
-        return (
-            np.flatnonzero(detected),
-            noisy[:, 0],
-            noisy[:, 1],
-            noisy[:, 2],
-            heading + heading_noise,
-            distance,
-        )
+        detected, x, y, z, noisy_heading = _noisy_pose(
+            position, heading, seen, distance, uniform, normal, c.detection_probability,
+            c.position_sigma_a, c.position_sigma_b, c.heading_sigma_a, c.heading_sigma_b,
+            c.heading_outlier_probability, c.heading_outlier_min, c.heading_outlier_max,
+        )  # fmt: skip
+        return np.flatnonzero(detected), x, y, z, noisy_heading, distance
+
+
+@compiled
+def _noisy_pose(
+    position: NDArray[np.float64], heading: NDArray[np.float64], seen: NDArray[np.bool_],
+    distance: NDArray[np.float64], uniform: NDArray[np.float64], normal: NDArray[np.float64],
+    detection_probability: float, position_a: float, position_b: float, heading_a: float,
+    heading_b: float, outlier_probability: float, outlier_min: float, outlier_max: float,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+           NDArray[np.float64]]:  # fmt: skip
+    """The pose sensor's noise model (module docstring) on N rows: detected, and the noisy x,
+    y, z [m] and heading [rad] (not wrapped). ``uniform`` (N, 4): detection, outlier, outlier
+    size, outlier sign; ``normal`` (N, 4): x, y, z, heading. The noise sigma at distance d
+    is a + b d^2."""
+    n = len(heading)
+    detected = np.empty(n, dtype=np.bool_)
+    x, y, z, noisy_heading = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        d2 = distance[i] * distance[i]
+        detected[i] = seen[i] and uniform[i, 0] < detection_probability
+        sigma = position_a + position_b * d2
+        x[i] = position[i, 0] + normal[i, 0] * sigma
+        y[i] = position[i, 1] + normal[i, 1] * sigma
+        z[i] = position[i, 2] + normal[i, 2] * sigma
+        if uniform[i, 1] < outlier_probability:
+            size = outlier_min + (outlier_max - outlier_min) * uniform[i, 2]
+            error = -size if uniform[i, 3] < 0.5 else size
+        else:
+            error = normal[i, 3] * (heading_a + heading_b * d2)
+        noisy_heading[i] = heading[i] + error
+    return detected, x, y, z, noisy_heading
 
 
 class AprilTagSensor(PoseSensor):

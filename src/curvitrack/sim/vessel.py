@@ -29,8 +29,8 @@ current (cx, cy) the damping acts on the velocity relative to the water, u_r = u
 v_r = v - v_c (the current in body axes); the kinematics keep the velocity over ground. Both are
 held over one step. With everything zero the arithmetic is that of the undisturbed model.
 
-Integration: classic RK4 on plain Python floats (no numpy in the step: one 600 s run is tens of
-thousands of steps). The fastest eigenvalue of the presets is below 15 1/s, far inside RK4's
+Integration: classic RK4, a compiled kernel (:mod:`curvitrack.compiled`; one 600 s run is
+tens of thousands of steps). The fastest eigenvalue of the presets is below 15 1/s, far inside RK4's
 stability limit 2.8 / dt for dt <= 0.05 s.
 """
 
@@ -40,6 +40,7 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
+from curvitrack.compiled import compiled
 from curvitrack.errors import InputError
 from curvitrack.sim.vessel_presets import VesselParams, steady_speed
 
@@ -88,7 +89,11 @@ class VesselModel:
         self._f_rev = p.max_reverse_thrust
         self._arm = p.thruster_lateral_offset
         self._n_steer = p.max_steering_moment
-        self._rates = _rate_function(self)
+        self._coefficients = _Coefficients(
+            self._m11, self._m22, self._m66, self._c_surge, self._c_sway, self._c_munk,
+            p.surge_linear, p.surge_quadratic, p.sway_linear, p.sway_quadratic, p.yaw_linear,
+            p.yaw_quadratic, self._arm, self._lag,
+        )  # fmt: skip
 
     def clip_thrust(self, left: float, right: float) -> tuple[float, float]:
         """Saturate two thrust commands [N] to [-max_reverse, max_forward]; reject NaN."""
@@ -117,7 +122,8 @@ class VesselModel:
     ) -> VesselState:
         """Time derivative of ``state`` under the (unsaturated) command: thrusts (Fl, Fr) [N],
         optionally followed by the steering moment [N m]; ``disturbance`` as for :meth:`step`."""
-        return VesselState(*self._rates(*state, *self._clip_command(command), *disturbance))
+        held = (*self._clip_command(command), *disturbance)
+        return VesselState(*_rates(self._coefficients, tuple(state), held))
 
     def step(
         self,
@@ -135,38 +141,8 @@ class VesselModel:
         """
         if not dt > 0.0:
             raise InputError(f"dt must be > 0, got {dt}")
-        cl, cr, steer = self._clip_command(command)
-        dx_, dy_, dn_, cx_, cy_ = disturbance
-        x, y, psi, u, v, r, fl, fr = state
-        if self._lag <= 0.0:
-            fl, fr = cl, cr
-        f, h = self._rates, 0.5 * dt
-        held = (cl, cr, steer, dx_, dy_, dn_, cx_, cy_)  # inputs held over the step
-        # the four RK4 stages written out: a generic tuple loop cost ~40 % of a vessel run
-        a1, b1, c1, d1, e1, g1, p1, q1 = f(x, y, psi, u, v, r, fl, fr, *held)
-        a2, b2, c2, d2, e2, g2, p2, q2 = f(
-            x + h * a1, y + h * b1, psi + h * c1, u + h * d1, v + h * e1, r + h * g1,
-            fl + h * p1, fr + h * q1, *held,
-        )  # fmt: skip
-        a3, b3, c3, d3, e3, g3, p3, q3 = f(
-            x + h * a2, y + h * b2, psi + h * c2, u + h * d2, v + h * e2, r + h * g2,
-            fl + h * p2, fr + h * q2, *held,
-        )  # fmt: skip
-        a4, b4, c4, d4, e4, g4, p4, q4 = f(
-            x + dt * a3, y + dt * b3, psi + dt * c3, u + dt * d3, v + dt * e3, r + dt * g3,
-            fl + dt * p3, fr + dt * q3, *held,
-        )  # fmt: skip
-        w = dt / 6.0
-        return VesselState(
-            x + w * (a1 + 2.0 * (a2 + a3) + a4),
-            y + w * (b1 + 2.0 * (b2 + b3) + b4),
-            psi + w * (c1 + 2.0 * (c2 + c3) + c4),
-            u + w * (d1 + 2.0 * (d2 + d3) + d4),
-            v + w * (e1 + 2.0 * (e2 + e3) + e4),
-            r + w * (g1 + 2.0 * (g2 + g3) + g4),
-            fl + w * (p1 + 2.0 * (p2 + p3) + p4),
-            fr + w * (q1 + 2.0 * (q2 + q3) + q4),
-        )
+        held = (*self._clip_command(command), *disturbance)  # inputs held over the step
+        return VesselState(*_rk4_step(self._coefficients, tuple(state), held, dt))
 
     # --- analytic helpers -------------------------------------------------------------------
 
@@ -223,34 +199,85 @@ class VesselModel:
         return common - diff, common + diff
 
 
-def _rate_function(model: VesselModel):
-    """The right-hand side as a closure over plain floats (fast locals, no attribute lookups).
+class _Coefficients(NamedTuple):
+    """The model's numbers in the equations of the module docstring (SI units): the inertias
+    m11, m22, m66, the Coriolis coefficients, the damping terms, the thruster arm b [m] and the
+    thruster lag [s] (0: none)."""
 
-    Arguments: the 8 state values, the two saturated thrust commands, the saturated steering
-    moment and the disturbance (X, Y, N body frame, current cx, cy world frame); returns the 8
-    derivatives.
-    """
-    p = model.params
-    m11, m22, m66 = model._m11, model._m22, model._m66
-    c_surge, c_sway, c_munk = model._c_surge, model._c_sway, model._c_munk
-    xu, xuu, yv, yvv = p.surge_linear, p.surge_quadratic, p.sway_linear, p.sway_quadratic
-    nr, nrr, arm, lag = p.yaw_linear, p.yaw_quadratic, model._arm, model._lag
-    cos, sin = math.cos, math.sin
+    m11: float
+    m22: float
+    m66: float
+    c_surge: float
+    c_sway: float
+    c_munk: float
+    xu: float
+    xuu: float
+    yv: float
+    yvv: float
+    nr: float
+    nrr: float
+    arm: float
+    lag: float
 
-    def rates(x, y, psi, u, v, r, fl, fr, cmd_l, cmd_r, steer, fx, fy, fn, cx, cy):
-        if lag > 0.0:
-            dfl = (cmd_l - fl) / lag
-            dfr = (cmd_r - fr) / lag
-        else:
-            fl, fr, dfl, dfr = cmd_l, cmd_r, 0.0, 0.0
-        c, s = cos(psi), sin(psi)
-        if cx or cy:  # damping on the velocity relative to the water
-            ur, vr = u - (cx * c + cy * s), v - (cy * c - cx * s)
-        else:
-            ur, vr = u, v
-        u_dot = (fl + fr + fx + c_surge * v * r - (xu + xuu * abs(ur)) * ur) / m11
-        v_dot = (fy - c_sway * u * r - (yv + yvv * abs(vr)) * vr) / m22
-        r_dot = ((fr - fl) * arm + steer + fn + c_munk * u * v - (nr + nrr * abs(r)) * r) / m66
-        return (u * c - v * s, u * s + v * c, r, u_dot, v_dot, r_dot, dfl, dfr)
 
-    return rates
+@compiled
+def _rates(
+    k: _Coefficients, state: tuple[float, ...], held: tuple[float, ...]
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """The 8 derivatives of ``state`` (x, y, psi, u, v, r, Fl, Fr) under the inputs ``held``:
+    the two saturated thrust commands, the saturated steering moment and the disturbance (X, Y,
+    N body frame, current cx, cy world frame)."""
+    _, _, psi, u, v, r, fl, fr = state
+    cmd_l, cmd_r, steer, fx, fy, fn, cx, cy = held
+    if k.lag > 0.0:
+        dfl = (cmd_l - fl) / k.lag
+        dfr = (cmd_r - fr) / k.lag
+    else:
+        fl, fr, dfl, dfr = cmd_l, cmd_r, 0.0, 0.0
+    c, s = math.cos(psi), math.sin(psi)
+    if cx != 0.0 or cy != 0.0:  # damping on the velocity relative to the water
+        ur, vr = u - (cx * c + cy * s), v - (cy * c - cx * s)
+    else:
+        ur, vr = u, v
+    u_dot = (fl + fr + fx + k.c_surge * v * r - (k.xu + k.xuu * abs(ur)) * ur) / k.m11
+    v_dot = (fy - k.c_sway * u * r - (k.yv + k.yvv * abs(vr)) * vr) / k.m22
+    r_dot = (
+        (fr - fl) * k.arm + steer + fn + k.c_munk * u * v - (k.nr + k.nrr * abs(r)) * r
+    ) / k.m66
+    return (u * c - v * s, u * s + v * c, r, u_dot, v_dot, r_dot, dfl, dfr)
+
+
+@compiled
+def _rk4_step(
+    k: _Coefficients, state: tuple[float, ...], held: tuple[float, ...], dt: float
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """Classic RK4 over ``dt`` [s] with the inputs ``held`` (as for :func:`_rates`); without a
+    thruster lag the applied thrust is the saturated command."""
+    x, y, psi, u, v, r, fl, fr = state
+    if k.lag <= 0.0:
+        fl, fr = held[0], held[1]
+    h = 0.5 * dt
+    a1, b1, c1, d1, e1, g1, p1, q1 = _rates(k, (x, y, psi, u, v, r, fl, fr), held)
+    a2, b2, c2, d2, e2, g2, p2, q2 = _rates(
+        k, (x + h * a1, y + h * b1, psi + h * c1, u + h * d1, v + h * e1, r + h * g1,
+            fl + h * p1, fr + h * q1), held,
+    )  # fmt: skip
+    a3, b3, c3, d3, e3, g3, p3, q3 = _rates(
+        k, (x + h * a2, y + h * b2, psi + h * c2, u + h * d2, v + h * e2, r + h * g2,
+            fl + h * p2, fr + h * q2), held,
+    )  # fmt: skip
+    a4, b4, c4, d4, e4, g4, p4, q4 = _rates(
+        k, (x + dt * a3, y + dt * b3, psi + dt * c3, u + dt * d3, v + dt * e3, r + dt * g3,
+            fl + dt * p3, fr + dt * q3), held,
+    )  # fmt: skip
+    w = dt / 6.0
+    return (
+        x + w * (a1 + 2.0 * (a2 + a3) + a4),
+        y + w * (b1 + 2.0 * (b2 + b3) + b4),
+        psi + w * (c1 + 2.0 * (c2 + c3) + c4),
+        u + w * (d1 + 2.0 * (d2 + d3) + d4),
+        v + w * (e1 + 2.0 * (e2 + e3) + e4),
+        r + w * (g1 + 2.0 * (g2 + g3) + g4),
+        fl + w * (p1 + 2.0 * (p2 + p3) + p4),
+        fr + w * (q1 + 2.0 * (q2 + q3) + q4),
+    )

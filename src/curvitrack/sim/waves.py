@@ -168,6 +168,14 @@ class WaveField:
         theta = self._theta(t, x, y)
         return _ramp(t, self.config.tau) * np.sum(self.amplitude * np.cos(theta), axis=-1)
 
+    def elevation_at(self, t: float, x: float, y: float) -> float:
+        """:meth:`elevation` at one point and instant, in plain Python floats (the closed loop's
+        per-step path, like :meth:`deck_state`)."""
+        eta = 0.0
+        for a, kx, ky, w, phi in self._components:
+            eta += a * math.cos(kx * x + ky * y - w * t + phi)
+        return (1.0 - math.exp(-max(t, 0.0) / self.config.tau)) * eta
+
     def deck_motion(
         self,
         t: ArrayLike,
