@@ -25,6 +25,8 @@ def wrap_to_pi(angle: NDArray[Any]) -> NDArray[np.float64]: ...
 def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64] | float: ...
 def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64] | float:
     """Wrap angles [rad] to [-pi, pi). Scalars (0-d arrays too) give a float, arrays an array."""
+    if type(angle) is float:  # Python's float % is numpy's mod: the same result, 10x cheaper
+        return (angle + math.pi) % TWO_PI - math.pi
     wrapped = np.mod(np.asarray(angle, dtype=float) + math.pi, TWO_PI) - math.pi
     if np.ndim(wrapped) == 0:
         return float(wrapped)

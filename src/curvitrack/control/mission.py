@@ -31,6 +31,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.compiled import compiled
 from curvitrack.control.mission_config import (
     MissionConfig,
     VehicleLimits,
@@ -71,6 +72,15 @@ class LandingPhase(StrEnum):
 _FORECAST_FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "heading", "heading_rate")
 
 
+@compiled
+def _first_non_finite(values: NDArray[np.float64]) -> int:
+    """Index of the first non-finite entry of ``values`` (1-D); -1 when all are finite."""
+    for index in range(len(values)):
+        if not math.isfinite(values[index]):
+            return index
+    return -1
+
+
 @dataclass(frozen=True)
 class DeckForecast:
     """The deck centre's predicted motion at the MPC's reference times (world frame ENU, SI units).
@@ -102,13 +112,10 @@ class DeckForecast:
                 raise InputError(
                     f"deck forecast {name} has {len(value)} samples, t has {len(values[0])}"
                 )
-        block = np.stack(values)  # one finiteness test for all fields
-        if not np.isfinite(block).all():
-            row, index = np.argwhere(~np.isfinite(block))[0]
-            raise InputError(
-                f"deck forecast {_FORECAST_FIELDS[row]} is not finite at index {index}"
-            )
         for name, value in zip(_FORECAST_FIELDS, values, strict=True):
+            index = _first_non_finite(value)
+            if index >= 0:
+                raise InputError(f"deck forecast {name} is not finite at index {index}")
             object.__setattr__(self, name, value)
         n = len(values[0])
         if n == 0:

@@ -101,16 +101,12 @@ class HeavePredictor:
         if self._fit is not None and last is not None:  # a fit exists only after samples
             theta, P = self._fit
             P = self._theta_time_update(P, t - last)
-            h = self._regressors(np.array([t]))[0]
+            h = np.empty(len(theta))
+            predicted = _mode_sum(t - self._t0, self.frequencies, theta, h)[0]
             C = P @ h
             S = np.array([[h @ C + c.measurement_std**2]])
             result = gated_update(
-                theta,
-                P,
-                np.array([z - h @ theta]),
-                S,
-                C[:, None],
-                self._threshold,
+                theta, P, np.array([z - predicted]), S, C[:, None], self._threshold
             )
             if isinstance(result, float):
                 # A rejected sample changes nothing: the fit stays at self.t, so the next
@@ -191,8 +187,9 @@ class HeavePredictor:
 
     def _theta_time_update(self, P: Array, dt: float) -> Array:
         """The coefficients' covariance after ``dt`` [s] of random walk."""
-        noise = self.config.amplitude_noise**2 * dt
-        return P + noise * np.eye(len(P))
+        grown = P.copy()
+        grown.flat[:: len(P) + 1] += self.config.amplitude_noise**2 * dt
+        return grown
 
     def predict(self, horizons: ArrayLike) -> HeavePrediction:
         """Deck z, dz/dt and std of z ``horizons`` (>= 0) seconds after the latest sample."""
@@ -212,25 +209,14 @@ class HeavePredictor:
             n = len(h)
             return HeavePrediction(t, np.full(n, mean), np.zeros(n), np.full(n, std))
         theta, P = self._fit
-        z, vz, variance = _modes_at(t - self._t0, self.frequencies, theta, P)
-        nowcast = self._nowcast(h, theta, now)
-        if nowcast is not None:
-            z, vz = z + nowcast[0], vz + nowcast[1]
-        return HeavePrediction(t, z, vz, np.sqrt(variance))
-
-    def _nowcast(self, h: Array, theta: Array, now: float) -> tuple[Array, Array] | None:
-        """The faded residual line (module docstring) and its rate at horizons ``h`` [s] after
-        the latest sample at ``now`` [s], against the mode model ``theta``; None when off or
-        when the nowcast window holds too few samples to fit it."""
         if not self._line_fitted:
             self._line, self._line_fitted = self._nowcast_line(theta, now), True
-        if self._line is None:
-            return None
-        level, rate = self._line
-        c = self.config
-        fade = np.exp(-h / c.nowcast_decay_s)
-        line = level + rate * h
-        return line * fade, (rate - line / c.nowcast_decay_s) * fade
+        level, rate = (0.0, 0.0) if self._line is None else self._line
+        z, vz, z_std = _forecast(
+            h, now - self._t0, self.frequencies, theta, P, level, rate,
+            self.config.nowcast_decay_s,
+        )  # fmt: skip
+        return HeavePrediction(t, z, vz, z_std)
 
     def _nowcast_line(self, theta: Array, now: float) -> tuple[float, float] | None:
         """The nowcast's level [m] and rate [m/s] at the latest sample ``now`` [s] against the
@@ -265,22 +251,31 @@ def _mode_sum(tau: float, frequencies: Array, theta: Array, row: Array) -> tuple
 
 
 @compiled
-def _modes_at(tau: Array, frequencies: Array, theta: Array, P: Array) -> tuple[Array, Array, Array]:
-    """z [m], dz/dt [m/s] and the variance of z [m^2] (h^T P h, >= 0) of the mode model at
-    ``tau`` = t - t0 [s] (N,), coefficients ``theta`` with covariance ``P``."""
-    n, k = len(tau), len(theta)
-    z, vz, variance = np.empty(n), np.empty(n), np.empty(n)
+def _forecast(
+    h: Array, since_t0: float, frequencies: Array, theta: Array, P: Array, level: float,
+    rate: float, decay: float,
+) -> tuple[Array, Array, Array]:  # fmt: skip
+    """z [m], dz/dt [m/s] and the std of z [m] ``h`` [s] (N,) after the latest sample, which is
+    ``since_t0`` [s] after the modes' t0: the mode model (coefficients ``theta``, covariance
+    ``P``: std = sqrt(h^T P h)) plus the nowcast's line ``level + rate h`` faded by
+    exp(-h / ``decay``) (module docstring; level = rate = 0 without a nowcast)."""
+    n, k = len(h), len(theta)
+    z, vz, z_std = np.empty(n), np.empty(n), np.empty(n)
     row = np.empty(k)
     for j in range(n):
-        z[j], vz[j] = _mode_sum(tau[j], frequencies, theta, row)
+        z[j], vz[j] = _mode_sum(since_t0 + h[j], frequencies, theta, row)
         total = 0.0
         for a in range(k):
             inner = 0.0
             for b in range(k):
                 inner += P[a, b] * row[b]
             total += row[a] * inner
-        variance[j] = max(total, 0.0)
-    return z, vz, variance
+        z_std[j] = math.sqrt(max(total, 0.0))
+        fade = math.exp(-h[j] / decay)
+        line = level + rate * h[j]
+        z[j] += line * fade
+        vz[j] += (rate - line / decay) * fade
+    return z, vz, z_std
 
 
 @compiled

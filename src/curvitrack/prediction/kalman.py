@@ -22,7 +22,6 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dposv
 from scipy.stats import chi2
 
 from curvitrack.compiled import compiled
@@ -49,23 +48,70 @@ def gated_update(
     Returns the new ``(x, P, d2)``, or only the squared Mahalanobis distance ``d2`` when it
     exceeds ``threshold`` (the state is then left as it was).
     """
-    # One Cholesky solve (LAPACK dposv: S is symmetric positive definite) gives S^-1 y and
-    # S^-1 C^T together; the general solver is the fallback when S is not positive definite.
-    # The right-hand side [y, C^T] is built as its transpose, so it is already column-major.
-    rhs = np.concatenate((y[None], C)).T
-    _, solved, info = dposv(S, rhs)
-    if info != 0:
+    accepted, d2, x_new, P_new = _gated_update(x, P, y, S, C, threshold)
+    return (x_new, P_new, d2) if accepted else d2
+
+
+@compiled
+def _cholesky_solve(S: Array, rhs: Array) -> Array | None:
+    """``S^-1 rhs`` by a Cholesky factorisation of ``S`` (its lower triangle); None when ``S``
+    is not positive definite."""
+    m = len(S)
+    L = np.zeros((m, m))
+    for j in range(m):
+        pivot = S[j, j]
+        for k in range(j):
+            pivot -= L[j, k] * L[j, k]
+        if not pivot > 0.0:
+            return None
+        L[j, j] = math.sqrt(pivot)
+        for i in range(j + 1, m):
+            value = S[i, j]
+            for k in range(j):
+                value -= L[i, k] * L[j, k]
+            L[i, j] = value / L[j, j]
+    solved = np.empty_like(rhs)
+    for c in range(rhs.shape[1]):  # L w = rhs, then L^T v = w
+        for i in range(m):
+            value = rhs[i, c]
+            for k in range(i):
+                value -= L[i, k] * solved[k, c]
+            solved[i, c] = value / L[i, i]
+        for i in range(m - 1, -1, -1):
+            value = solved[i, c]
+            for k in range(i + 1, m):
+                value -= L[k, i] * solved[k, c]
+            solved[i, c] = value / L[i, i]
+    return solved
+
+
+@compiled
+def _gated_update(
+    x: Array, P: Array, y: Array, S: Array, C: Array, threshold: float
+) -> tuple[bool, float, Array, Array]:
+    """:func:`gated_update`: (accepted, d2, new x, new P); x and P themselves when rejected.
+
+    One Cholesky solve gives S^-1 y and S^-1 C^T together; the general solver (LU) is the
+    fallback when S is not positive definite. A wild value gives d2 = inf (rejected)."""
+    n, m = len(x), len(y)
+    rhs = np.empty((m, 1 + n))
+    rhs[:, 0] = y
+    rhs[:, 1:] = C.T
+    solved = _cholesky_solve(S, rhs)
+    if solved is None:
         solved = np.linalg.solve(S, rhs)
-    # y' S^-1 y on Python floats: a wild value overflows to d2 = inf (rejected) without the
-    # warning numpy would raise, and without the cost of np.errstate
     d2 = 0.0
-    for innovation, weighted in zip(y.tolist(), solved[:, 0].tolist(), strict=True):
-        d2 += innovation * weighted
+    for i in range(m):
+        d2 += y[i] * solved[i, 0]
     if not d2 <= threshold:  # also catches NaN
-        return d2
-    x_new = x + C.dot(solved[:, 0])
-    P_new = P - C.dot(solved[:, 1:])
-    return x_new, P_new, d2
+        return False, d2, x, P
+    x_new, P_new = x.copy(), P.copy()
+    for a in range(n):
+        for i in range(m):
+            x_new[a] += C[a, i] * solved[i, 0]
+            for b in range(n):
+                P_new[a, b] -= C[a, i] * solved[i, 1 + b]
+    return True, d2, x_new, P_new
 
 
 def selected_update(

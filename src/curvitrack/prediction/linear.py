@@ -28,6 +28,10 @@ from curvitrack.prediction.measurements import (
     PositionMeasurement,
 )
 
+#: how many (A, Q) pairs a filter keeps (LinearPredictor._transition); irregular stamps beyond
+#: that start the cache again
+_CACHED_TRANSITIONS = 16
+
 
 class LinearPredictor(Predictor[ConfigT]):
     """Shared time and measurement updates of the linear filters (see module docstring)."""
@@ -56,9 +60,8 @@ class LinearPredictor(Predictor[ConfigT]):
         self._step_noise_pp = step_noise[self._pose_blocks[0]]
         self._step_noise_vv = step_noise[self._pose_blocks[2]]
         # A(0), Q(0) until the first time update (dt >= 0 never matches the -1 s sentinel)
-        self._cached_dt = -1.0
-        self._A: Array = np.eye(2 * n)
-        self._Q: Array = np.zeros_like(self._noise_rate)
+        #: A(dt), Q(dt) by dt in microseconds (_transition)
+        self._transitions: dict[int, tuple[Array, Array]] = {}
         rows = {
             PoseMeasurement: (_as_rows(self.pose_rows), 3),
             PositionMeasurement: (_as_rows(self.pose_rows[:3]), None),
@@ -90,16 +93,20 @@ class LinearPredictor(Predictor[ConfigT]):
         """Continuous process-noise intensity (variance per second), shape (2n, 2n)."""
 
     def _transition(self, dt: float) -> tuple[Array, Array]:
-        """``A(dt)`` and ``Q(dt) = intensity dt``, cached for the last (usually the common) dt.
+        """``A(dt)`` and ``Q(dt) = intensity dt``, cached for the few dt that recur (a camera
+        at 30 Hz on a 40 Hz clock alternates between two).
 
         Sensor stamps jitter in their last bits, so dt is matched to the microsecond: the cached
-        matrices then differ from the exact ones by at most 1e-6 s of motion.
+        matrices then differ from the exact ones by less than 1e-6 s of motion.
         """
-        if abs(dt - self._cached_dt) > 1e-6:
-            self._cached_dt = dt
-            self._A = np.eye(len(self._shift)) + dt * self._shift
-            self._Q = self._noise_rate * dt
-        return self._A, self._Q
+        key = round(dt * 1e6)
+        cached = self._transitions.get(key)
+        if cached is None:
+            if len(self._transitions) >= _CACHED_TRANSITIONS:
+                self._transitions.clear()
+            cached = np.eye(len(self._shift)) + dt * self._shift, self._noise_rate * dt
+            self._transitions[key] = cached
+        return cached
 
     def _propagate(self, x: Array, P: Array, dt: float) -> tuple[Array, Array]:
         if dt == 0.0:

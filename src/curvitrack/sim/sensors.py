@@ -90,9 +90,13 @@ class DeckState:
         The closed loop calls this with one row per camera frame, so it fills and checks one
         block at once instead of one array per field.
         """
-        block = np.empty((len(_DECK_FIELDS), n))
-        for row, name in zip(block, _DECK_FIELDS, strict=True):
-            row[...] = getattr(self, name)
+        values = [getattr(self, name) for name in _DECK_FIELDS]
+        if n == 1 and all(type(value) is float for value in values):  # the closed loop's case
+            block = np.array(values).reshape(len(_DECK_FIELDS), 1)
+        else:
+            block = np.empty((len(_DECK_FIELDS), n))
+            for row, value in zip(block, values, strict=True):
+                row[...] = value
         finite = np.isfinite(block)
         if not finite.all():
             field_index, index = np.argwhere(~finite)[0]
