@@ -20,10 +20,12 @@ Options, one place for the whole project:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
 import numba
+import numpy as np
+from numpy.typing import NDArray
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -31,3 +33,14 @@ F = TypeVar("F", bound=Callable[..., Any])
 def compiled(function: F) -> F:
     """``function`` compiled to machine code at its first call (module docstring)."""
     return numba.njit(cache=True, error_model="numpy")(function)  # type: ignore[no-any-return]
+
+
+def record_array(rows: Sequence[tuple[Any, ...]], dtype: np.dtype[np.void]) -> NDArray[np.void]:
+    """A structured array for compiled code that reads its fields by name (``row.mass``).
+
+    Compiled, a plain structured array (numba checks its type at a call in well under a
+    microsecond; a recarray or a tuple of many fields takes several); interpreted
+    (``NUMBA_DISABLE_JIT=1``), a recarray, whose rows have the same attribute access.
+    """
+    array = np.array(list(rows), dtype=dtype)
+    return array.view(np.recarray) if numba.config.DISABLE_JIT else array

@@ -63,6 +63,7 @@ from curvitrack.sim.uav_kernels import (
     InnerLoopParameters,
     MixerParameters,
     TrackerParameters,
+    as_record,
     inner_loop_update,
     tracker_reset,
     tracker_step,
@@ -157,6 +158,8 @@ class InnerLoop:
             1.0 / c.rate,
             self.config.tracker.hover_timeout,
         )
+        #: the same as a record (:func:`~curvitrack.sim.uav_kernels.as_record`)
+        self.record = as_record(self.parameters)
         #: the ``LOOP_*`` state array the kernels step
         self.array = np.zeros(LOOP_SIZE)
         self.array[LOOP_NEXT_CONTROL] = -math.inf

@@ -47,6 +47,7 @@ from curvitrack.sim.uav_kernels import (
     STATE_TIME,
     STATE_VELOCITY,
     PlantParameters,
+    as_record,
     heading_of,
     plant_step,
     set_rotation,
@@ -124,6 +125,8 @@ class Quadrotor:
         self.config = config or QuadrotorConfig()
         c = self.config
         self.parameters = PlantParameters.of(c)
+        #: the same as a record (:func:`~curvitrack.sim.uav_kernels.as_record`)
+        self.record = as_record(self.parameters)
         hover = min(max(c.mass * c.gravity / 4.0, c.min_motor_thrust), c.max_motor_thrust)
         heading_value = float(_finite_vector("heading", [heading], 1)[0])
         s = np.zeros(STATE_SIZE)

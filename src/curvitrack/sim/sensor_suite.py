@@ -161,8 +161,6 @@ def _through_estimate(
 ) -> PoseMeasurement:
     """A camera's marker pose as the UAV puts it into the world frame with its state estimate
     (:meth:`~curvitrack.sim.localisation.LocalisationError.seen`)."""
-    position, heading = localisation.seen(
-        (pose.x, pose.y, pose.z), pose.heading, quad.position
-    )
+    position, heading = localisation.seen((pose.x, pose.y, pose.z), pose.heading, quad.position)
     x, y, z = position.tolist()
     return dataclasses.replace(pose, x=x, y=y, z=z, heading=heading)

@@ -16,12 +16,12 @@ calls (docs/simulator.md, "Speed").
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from curvitrack.compiled import compiled
+from curvitrack.compiled import compiled, record_array
 from curvitrack.control.constraints import ConstraintSet
 from curvitrack.sim.quadrotor_config import ControllerConfig, QuadrotorConfig, TrackerConfig
 
@@ -178,6 +178,25 @@ class InnerLoopParameters(NamedTuple):
     mixer: MixerParameters
     period: float
     hover_timeout: float
+
+
+def as_record(parameters: tuple[Any, ...]) -> NDArray[np.void]:
+    """A parameter tuple (float fields, or nested parameter tuples) as a (1,) structured array
+    with the same field names, for :func:`advance_uav`."""
+
+    def dtype(values: tuple[Any, ...]) -> np.dtype[np.void]:
+        fields = values._fields  # type: ignore[attr-defined]  # a NamedTuple's
+        return np.dtype(
+            [
+                (name, dtype(value) if isinstance(value, tuple) else np.float64)
+                for name, value in zip(fields, values, strict=True)
+            ]
+        )
+
+    def flat(values: tuple[Any, ...]) -> tuple[Any, ...]:
+        return tuple(flat(v) if isinstance(v, tuple) else float(v) for v in values)
+
+    return record_array([flat(parameters)], dtype(parameters))
 
 
 @compiled
@@ -556,12 +575,17 @@ def _plant_and_loop_step(
 
 @compiled
 def advance_uav(
-    plant: NDArray[np.float64], plant_parameters: PlantParameters, loop: NDArray[np.float64],
-    reference: NDArray[np.float64], loop_parameters: InnerLoopParameters, dt: float,
-    until_t: float,
+    plant: NDArray[np.float64], plant_record: NDArray[np.void], loop: NDArray[np.float64],
+    reference: NDArray[np.float64], loop_record: NDArray[np.void], dt: float, until_t: float,
 ) -> bool:  # fmt: skip
     """Step plant and inner loop at ``dt`` [s] until ``until_t`` [s] (a last shorter step lands
-    on it exactly); False when the inner loop's rotor commands stopped being finite."""
+    on it exactly); False when the inner loop's rotor commands stopped being finite.
+
+    The parameters come as the (1,) records of :func:`as_record` (:class:`PlantParameters`,
+    :class:`InnerLoopParameters`): the kernels read their fields by name as from the tuples,
+    and numba checks an array's type at a call from Python in a fraction of a tuple's time.
+    """
+    plant_parameters, loop_parameters = plant_record[0], loop_record[0]
     steps = math.floor((until_t - plant[STATE_TIME]) / dt + 1e-9)
     for _ in range(steps):
         if not _plant_and_loop_step(plant, plant_parameters, loop, reference, loop_parameters, dt):

@@ -88,7 +88,7 @@ class UAVSimulator:
         if until_t < quad.time - 1e-12:
             raise InputError(f"until_t {until_t} s is before the simulated time {quad.time} s")
         if not advance_uav(
-            quad.array, quad.parameters, loop.array, loop.tracker.array, loop.parameters,
+            quad.array, quad.record, loop.array, loop.tracker.array, loop.record,
             self.config.plant_dt, until_t,
         ):  # fmt: skip
             raise InputError(f"the inner loop's rotor commands are not finite at t = {quad.time} s")

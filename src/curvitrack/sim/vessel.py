@@ -40,7 +40,10 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
-from curvitrack.compiled import compiled
+import numpy as np
+from numpy.typing import NDArray
+
+from curvitrack.compiled import compiled, record_array
 from curvitrack.errors import InputError
 from curvitrack.sim.vessel_presets import VesselParams, steady_speed
 
@@ -94,6 +97,8 @@ class VesselModel:
             p.surge_linear, p.surge_quadratic, p.sway_linear, p.sway_quadratic, p.yaw_linear,
             p.yaw_quadratic, self._arm, self._lag,
         )  # fmt: skip
+        #: the same as a (1,) record: numba checks its type at a call faster than a tuple's
+        self._record = record_array([self._coefficients], _COEFFICIENTS)
 
     def clip_thrust(self, left: float, right: float) -> tuple[float, float]:
         """Saturate two thrust commands [N] to [-max_reverse, max_forward]; reject NaN."""
@@ -142,7 +147,7 @@ class VesselModel:
         if not dt > 0.0:
             raise InputError(f"dt must be > 0, got {dt}")
         held = (*self._clip_command(command), *disturbance)  # inputs held over the step
-        return VesselState(*_rk4_step(self._coefficients, tuple(state), held, dt))
+        return VesselState(*_rk4_step(self._record, tuple(state), held, dt))
 
     # --- analytic helpers -------------------------------------------------------------------
 
@@ -247,12 +252,18 @@ def _rates(
     return (u * c - v * s, u * s + v * c, r, u_dot, v_dot, r_dot, dfl, dfr)
 
 
+#: the structured dtype of a :class:`_Coefficients` record
+_COEFFICIENTS = np.dtype([(name, np.float64) for name in _Coefficients._fields])
+
+
 @compiled
 def _rk4_step(
-    k: _Coefficients, state: tuple[float, ...], held: tuple[float, ...], dt: float
+    record: NDArray[np.void], state: tuple[float, ...], held: tuple[float, ...], dt: float
 ) -> tuple[float, float, float, float, float, float, float, float]:
-    """Classic RK4 over ``dt`` [s] with the inputs ``held`` (as for :func:`_rates`); without a
-    thruster lag the applied thrust is the saturated command."""
+    """Classic RK4 over ``dt`` [s] with the inputs ``held`` (as for :func:`_rates`) and the
+    model's (1,) :class:`_Coefficients` record; without a thruster lag the applied thrust is the
+    saturated command."""
+    k = record[0]
     x, y, psi, u, v, r, fl, fr = state
     if k.lag <= 0.0:
         fl, fr = held[0], held[1]
