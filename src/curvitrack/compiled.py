@@ -21,7 +21,7 @@ Options, one place for the whole project:
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
@@ -32,7 +32,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 def compiled(function: F) -> F:
     """``function`` compiled to machine code at its first call (module docstring)."""
-    return numba.njit(cache=True, error_model="numpy")(function)  # type: ignore[no-any-return]
+    return cast(F, numba.njit(cache=True, error_model="numpy")(function))
 
 
 def record_array(rows: Sequence[tuple[Any, ...]], dtype: np.dtype[np.void]) -> NDArray[np.void]:
@@ -43,4 +43,5 @@ def record_array(rows: Sequence[tuple[Any, ...]], dtype: np.dtype[np.void]) -> N
     (``NUMBA_DISABLE_JIT=1``), a recarray, whose rows have the same attribute access.
     """
     array = np.array(list(rows), dtype=dtype)
-    return array.view(np.recarray) if numba.config.DISABLE_JIT else array
+    interpreted = bool(getattr(numba.config, "DISABLE_JIT", False))  # set from the environment
+    return array.view(np.recarray) if interpreted else array

@@ -130,8 +130,10 @@ def _run_all(out: Path, size: dict, chase_values: dict, engine, **options) -> Pa
         ladder=LadderSection(ladder_table_markdown(results), figure),
         vrx_chases=sweeps.get("vrx"),
         real_world=RealWorldSection(
-            [(f"`{r.settings.real_world}` at {r.settings.speed:g} m/s", table_markdown(r.result))
-             for r in predictions],
+            [
+                (f"`{r.settings.real_world}` at {r.settings.speed:g} m/s", table_markdown(r.result))
+                for r in predictions
+            ],
             [(f"`{c.scenario}` at {c.speed:g} m/s", c.result, c.files) for c in chases],
         ),
         command=command,

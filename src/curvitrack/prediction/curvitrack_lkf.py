@@ -309,7 +309,9 @@ def _integrated_noise(intensity: Array, duration: float) -> Array:
 
 
 @compiled
-def _body_velocities(surge: float, sway: float, turn: float, keep: float, n_steps: int) -> Array:
+def _body_velocities(
+    surge: float, sway: float, turn: float, keep: float, n_steps: int
+) -> NDArray[np.complex128]:
     """Body-frame velocity [m/s] at steps 0..N: ``v(k+1) = R(-turn) diag(1, keep) v(k)``.
 
     ``turn`` = heading rate x step [rad], ``keep`` = exp(-Ky dt): the share of the lateral velocity

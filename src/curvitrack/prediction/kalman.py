@@ -97,9 +97,8 @@ def _gated_update(
     rhs = np.empty((m, 1 + n))
     rhs[:, 0] = y
     rhs[:, 1:] = C.T
-    solved = _cholesky_solve(S, rhs)
-    if solved is None:
-        solved = np.linalg.solve(S, rhs)
+    cholesky = _cholesky_solve(S, rhs)
+    solved = np.linalg.solve(S, rhs) if cholesky is None else cholesky
     d2 = 0.0
     for i in range(m):
         d2 += y[i] * solved[i, 0]

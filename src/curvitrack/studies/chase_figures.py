@@ -99,9 +99,7 @@ def write_example_figure(path: str | Path, result) -> Path:
     return save_figure(fig, path)
 
 
-def write_speed_figure(
-    path: str | Path, studies: list[tuple[float, ChaseStudyResult]]
-) -> Path:
+def write_speed_figure(path: str | Path, studies: list[tuple[float, ChaseStudyResult]]) -> Path:
     """Chase studies at several vessel speeds [m/s]: median turn distance (bars: quartiles) and
     landing success (bars: 95 % Wilson interval) of each method against the speed."""
     fig, (tracking, landing) = new_figure(2, width=5.2, height=4.2)

@@ -218,9 +218,7 @@ def _ladder_section(ladder: LadderSection | None, out_dir: Path) -> list[str]:
     ]
 
 
-def _vrx_section(
-    vrx: tuple[Sequence[SweepPoint], Path | None] | None, out_dir: Path
-) -> list[str]:
+def _vrx_section(vrx: tuple[Sequence[SweepPoint], Path | None] | None, out_dir: Path) -> list[str]:
     if vrx is None:
         return []
     points, figure = vrx

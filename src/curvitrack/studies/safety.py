@@ -200,10 +200,7 @@ def safety_markdown(result: SafetyResult, out: str | Path | None = None) -> str:
 def _failure_lines(result: SafetyResult, out: str | Path | None) -> list[str]:
     """The crashed and missed attempts, one row each (none: a line saying so)."""
     failed = [
-        r
-        for records in result.study.records.values()
-        for r in records
-        if r.outcome in OFF_DECK
+        r for records in result.study.records.values() for r in records if r.outcome in OFF_DECK
     ]
     if not failed:
         return ["", "No attempt crashed or missed the deck."]
