@@ -48,7 +48,9 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
+from curvitrack.compiled import compiled
 from curvitrack.prediction.config import DragCalibrationConfig
 
 
@@ -175,35 +177,21 @@ class LateralDragCalibration:
 
     def _fit(self) -> None:
         """Quadratic fit of x, y, heading at the window's centre; one regression sample."""
-        data = np.array(self._poses)
-        t = data[:, 0]
-        centre = 0.5 * (t[0] + t[-1])
-        s = t - centre
-        design = np.stack((np.ones_like(s), s, s * s), axis=1)
-        normal = design.T @ design
-        try:
-            inverse = np.linalg.inv(normal)
-        except np.linalg.LinAlgError:
+        fit = _quadratic_fit(np.array(self._poses))
+        if fit is None:
             return
-        coefficients = inverse @ (design.T @ data[:, 1:])  # rows: value, rate, half acceleration
-        residual = data[:, 1:3] - design @ coefficients[:, :2]
-        dof = len(t) - 3
+        t_last, coefficients, inverse, variance_sum, position_noise, heading_noise = fit
+        dof = len(self._poses) - 3
         if dof <= 0:
             return
-        n = len(t)
-        inflation = n / dof  # the fit's residuals are smaller than the noise by dof / n
-        squared = np.sum(residual * residual, axis=1)
-        variance = max(float(np.sum(squared)) / (2 * dof), self._variance_floor)
-        heading_residual = data[:, 3] - design @ coefficients[:, 2]
-        self._update_noise(
-            inflation * _clipped_mean(squared) / 2.0,
-            inflation * _clipped_mean(heading_residual * heading_residual),
-        )
+        inflation = len(self._poses) / dof  # the fit's residuals are smaller than the noise
+        variance = max(variance_sum / (2 * dof), self._variance_floor)
+        self._update_noise(inflation * position_noise / 2.0, inflation * heading_noise)
         vx, vy = float(coefficients[1, 0]), float(coefficients[1, 1])
         ax, ay = 2.0 * float(coefficients[2, 0]), 2.0 * float(coefficients[2, 1])
         heading = float(coefficients[0, 2])
         self._regress(
-            float(t[-1]),
+            t_last,
             (vx, vy, ax, ay, heading),
             variance * float(inverse[1, 1]),
             4 * variance * float(inverse[2, 2]),
@@ -265,8 +253,46 @@ class LateralDragCalibration:
         self._tau = min(max(tau, self._tau_min), self._tau_max)
 
 
-def _clipped_mean(squared: np.ndarray) -> float:
+@compiled
+def _clipped_mean(squared: NDArray[np.float64]) -> float:
     """Mean of squared residuals with those beyond 9x the mean (3 sigma) clipped there: a few
     accepted outliers (a heading flip that passed the gate) do not inflate the noise estimate."""
-    mean = float(squared.mean())
-    return float(np.minimum(squared, 9.0 * mean).mean())
+    limit = 9.0 * squared.mean()
+    total = 0.0
+    for value in squared:
+        total += min(value, limit)
+    return total / len(squared)
+
+
+@compiled
+def _quadratic_fit(
+    data: NDArray[np.float64],
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], float, float, float] | None:
+    """Least-squares quadratics in time of x, y, heading over the window ``data`` (n, 4: t, x,
+    y, heading), centred on the window's middle: (last time [s], coefficients (3, 3): rows
+    value, rate, half acceleration, columns x, y, heading; the normal equations' inverse (3, 3);
+    the sum of the squared x and y residuals [m^2]; the clipped means of the squared position
+    residuals (x^2 + y^2) [m^2] and of the squared heading residuals [rad^2]). None when the
+    normal equations are singular."""
+    n = len(data)
+    centre = 0.5 * (data[0, 0] + data[n - 1, 0])
+    design = np.empty((n, 3))
+    for i in range(n):
+        s = data[i, 0] - centre
+        design[i, 0], design[i, 1], design[i, 2] = 1.0, s, s * s
+    normal = design.T @ design
+    if np.linalg.det(normal) == 0.0:  # where LAPACK's inverse would fail
+        return None
+    inverse = np.linalg.inv(normal)
+    coefficients = inverse @ (design.T @ np.ascontiguousarray(data[:, 1:]))
+    fitted = design @ coefficients
+    squared, heading_squared = np.empty(n), np.empty(n)
+    for i in range(n):
+        ex, ey = data[i, 1] - fitted[i, 0], data[i, 2] - fitted[i, 1]
+        squared[i] = ex * ex + ey * ey
+        eh = data[i, 3] - fitted[i, 2]
+        heading_squared[i] = eh * eh
+    return (
+        data[n - 1, 0], coefficients, inverse, squared.sum(), _clipped_mean(squared),
+        _clipped_mean(heading_squared),
+    )  # fmt: skip

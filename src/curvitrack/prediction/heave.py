@@ -203,8 +203,8 @@ class HeavePredictor:
         if self._fit is None:  # not enough data for the modes yet: hold the mean
             if self._held is None:
                 _, values = self._window()
-                std = float(values.std()) if len(values) > 1 else self.config.measurement_std
-                self._held = (float(values.mean()), std)
+                mean, std = _mean_std(values)
+                self._held = (mean, std if len(values) > 1 else self.config.measurement_std)
             mean, std = self._held
             n = len(h)
             return HeavePrediction(t, np.full(n, mean), np.zeros(n), np.full(n, std))
@@ -303,3 +303,9 @@ def _nowcast_fit(
         variance = measurement_std**2 * inverse[p, p]
         shrunk[p] = coefficients[p] ** 3 / (coefficients[p] ** 2 + variance)
     return shrunk[0], shrunk[1]
+
+
+@compiled
+def _mean_std(values: Array) -> tuple[float, float]:
+    """Mean and (population) standard deviation of ``values`` (n >= 1,)."""
+    return values.mean(), values.std()

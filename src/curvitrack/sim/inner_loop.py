@@ -136,6 +136,16 @@ def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.f
     return array
 
 
+def _finite_number(name: str, value: float) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise InputError(f"{name}[0] must be finite, got {number}")
+    return number
+
+
 class InnerLoop:
     """Reference tracker -> SE(3) controller (both at ``controller.rate``) -> rate loop and mixer.
 
@@ -169,12 +179,12 @@ class InnerLoop:
         """The MPC's reference at time ``t`` [s]: world-frame velocity [m/s] (3,) and heading
         rate [rad/s]. It is held until the next one; after ``hover_timeout`` without one the UAV
         hovers."""
-        time = float(_finite("t", [t], (1,))[0])
+        time = _finite_number("t", t)
         previous = self.array[LOOP_REFERENCE_TIME]
         if time < previous:  # False before the first reference (NaN)
             raise InputError(f"reference time {time} s is before the previous one {previous} s")
         target = _finite("velocity", velocity, (3,))
-        rate = float(_finite("heading_rate", [heading_rate], (1,))[0])
+        rate = _finite_number("heading_rate", heading_rate)
         loop = self.array
         loop[LOOP_TARGET_VELOCITY : LOOP_TARGET_VELOCITY + 3] = target
         loop[LOOP_TARGET_HEADING_RATE] = rate
