@@ -100,14 +100,11 @@ class HeavePredictor:
             self._last_fit = -math.inf
         if self._fit is not None and last is not None:  # a fit exists only after samples
             theta, P = self._fit
-            P = self._theta_time_update(P, t - last)
-            h = np.empty(len(theta))
-            predicted = _mode_sum(t - self._t0, self.frequencies, theta, h)[0]
-            C = P @ h
-            S = np.array([[h @ C + c.measurement_std**2]])
-            result = gated_update(
-                theta, P, np.array([z - predicted]), S, C[:, None], self._threshold
-            )
+            P, y, S, C = _innovation(
+                theta, P, c.amplitude_noise**2 * (t - last), t - self._t0, self.frequencies, z,
+                c.measurement_std**2,
+            )  # fmt: skip
+            result = gated_update(theta, P, y, S, C, self._threshold)
             if isinstance(result, float):
                 # A rejected sample changes nothing: the fit stays at self.t, so the next
                 # sample grows its covariance once over the whole interval (keeping this growth
@@ -185,12 +182,6 @@ class HeavePredictor:
         H[:, 2::2] = np.sin(phase)
         return H
 
-    def _theta_time_update(self, P: Array, dt: float) -> Array:
-        """The coefficients' covariance after ``dt`` [s] of random walk."""
-        grown = P.copy()
-        grown.flat[:: len(P) + 1] += self.config.amplitude_noise**2 * dt
-        return grown
-
     def predict(self, horizons: ArrayLike) -> HeavePrediction:
         """Deck z, dz/dt and std of z ``horizons`` (>= 0) seconds after the latest sample."""
         if self.t is None:
@@ -233,6 +224,33 @@ class HeavePredictor:
             times, values, self.frequencies, theta, self._t0, now, order, c.measurement_std
         )
         return level, rate
+
+
+@compiled
+def _innovation(
+    theta: Array, P: Array, growth: float, tau: float, frequencies: Array, z: float,
+    measurement_variance: float,
+) -> tuple[Array, Array, Array, Array]:  # fmt: skip
+    """The mode model's Kalman inputs for a sample ``z`` [m] at ``tau`` = t - t0 [s]: the
+    coefficients' covariance after the random walk (``P`` + ``growth`` I, growth = noise^2 dt),
+    the innovation y (1,), its variance S (1, 1) = h^T P h + R and the cross covariance C = P h
+    (k, 1), for :func:`~curvitrack.prediction.kalman.gated_update`."""
+    k = len(theta)
+    grown = P.copy()
+    for a in range(k):
+        grown[a, a] += growth
+    h = np.empty(k)
+    predicted = _mode_sum(tau, frequencies, theta, h)[0]
+    C = np.empty((k, 1))
+    variance = measurement_variance
+    for a in range(k):
+        total = 0.0
+        for b in range(k):
+            total += grown[a, b] * h[b]
+        C[a, 0] = total
+        variance += h[a] * total
+    y = np.full(1, z - predicted)
+    return grown, y, np.full((1, 1), variance), C
 
 
 @compiled

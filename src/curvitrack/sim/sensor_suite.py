@@ -23,6 +23,9 @@ import dataclasses
 import heapq
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from curvitrack.prediction.measurements import (
     ImuMeasurement,
     PoseMeasurement,
@@ -30,10 +33,10 @@ from curvitrack.prediction.measurements import (
     RangefinderMeasurement,
     arrival_time,
 )
+from curvitrack.sim.camera import CameraPose
 from curvitrack.sim.chase_config import ChaseConfig
 from curvitrack.sim.chase_world import ChaseWorld
 from curvitrack.sim.localisation import LocalisationError
-from curvitrack.sim.quadrotor import QuadrotorState
 from curvitrack.sim.rangefinder import Rangefinder
 from curvitrack.sim.sensors import (
     AprilTagSensor,
@@ -96,24 +99,24 @@ class SensorSuite:
         """Take the samples due at the world's time; return what has arrived by then, in
         arrival order."""
         t = world.t
-        quad = None  # the UAV's state, read once and only when a sample is due
+        camera = None  # the UAV's camera pose, read once and only when a sample is due
         if self._camera.due(t):
             self.frames += 1
-            quad = world.uav_state
-            pose = self.apriltag.measure(t, world.deck_truth(), world.camera_pose(quad))
+            camera = world.camera_pose()
+            pose = self.apriltag.measure(t, world.deck_truth(), camera)
             if pose is not None and world.localisation is not None:
-                pose = _through_estimate(pose, world.localisation, quad)
+                pose = _through_estimate(pose, world.localisation, camera.position)
             if pose is not None:
                 self.detections += 1
                 self._send(pose)
         for name, schedule in self._extra.items():
             if schedule.due(t):
-                quad = world.uav_state if quad is None else quad
-                measured = self._extra_measurement(name, world, quad)
+                camera = world.camera_pose() if camera is None else camera
+                measured = self._extra_measurement(name, world, camera)
                 if measured is not None:
                     self._send(measured)
         if self._range.due(t):
-            height = self._gear_height(world, world.uav_state if quad is None else quad)
+            height = self._gear_height(world, world.camera_pose() if camera is None else camera)
             if height is not None:
                 self._send(RangefinderMeasurement(t, height, t_received=t))
         arrived = []
@@ -125,21 +128,21 @@ class SensorSuite:
         heapq.heappush(self._in_flight, (arrival_time(measurement), self._sent, measurement))
         self._sent += 1
 
-    def _extra_measurement(self, name: str, world: ChaseWorld, quad: QuadrotorState):
+    def _extra_measurement(self, name: str, world: ChaseWorld, camera: CameraPose):
         """The baselines' extra sensors: UVDAR pose (from the UAV's camera), the vessel's GNSS
         position and IMU attitude and rates (communicated, with latency)."""
         if name == "uvdar":
-            pose = self.uvdar.measure(world.t, world.deck_truth(), world.camera_pose(quad))
+            pose = self.uvdar.measure(world.t, world.deck_truth(), camera)
             if pose is not None and world.localisation is not None:
-                pose = _through_estimate(pose, world.localisation, quad)
+                pose = _through_estimate(pose, world.localisation, camera.position)
             return pose
         sensor = self.gnss if name == "gnss" else self.imu
         return sensor.measure(world.t, world.deck_truth())
 
-    def _gear_height(self, world: ChaseWorld, quad: QuadrotorState) -> float | None:
+    def _gear_height(self, world: ChaseWorld, camera: CameraPose) -> float | None:
         """The rangefinder's reading as the gear's height above the surface below [m]: the range
         times the cosine of the tilt, plus the mount's height, minus the gear height."""
-        position, rotation = quad.position, quad.rotation
+        position, rotation = camera.position, camera.rotation
         deck_centre, deck_rotation = world.deck_pose()
         reading = self.rangefinder.measure(
             position,
@@ -157,10 +160,10 @@ class SensorSuite:
 
 
 def _through_estimate(
-    pose: PoseMeasurement, localisation: LocalisationError, quad: QuadrotorState
+    pose: PoseMeasurement, localisation: LocalisationError, uav_position: NDArray[np.float64]
 ) -> PoseMeasurement:
     """A camera's marker pose as the UAV puts it into the world frame with its state estimate
     (:meth:`~curvitrack.sim.localisation.LocalisationError.seen`)."""
-    position, heading = localisation.seen((pose.x, pose.y, pose.z), pose.heading, quad.position)
+    position, heading = localisation.seen((pose.x, pose.y, pose.z), pose.heading, uav_position)
     x, y, z = position.tolist()
     return dataclasses.replace(pose, x=x, y=y, z=z, heading=heading)

@@ -27,6 +27,7 @@ adding or removing a sensor never changes another sensor's noise.
 
 from __future__ import annotations
 
+import math
 import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
@@ -121,6 +122,8 @@ def sensor_rng(seed: int, name: str) -> np.random.Generator:
 
 
 def _times(name: str, t: ArrayLike) -> NDArray[np.float64]:
+    if type(t) is float and math.isfinite(t):  # one sample: the closed loop's case
+        return np.array([t])
     times = np.atleast_1d(np.asarray(t, dtype=float))
     if times.ndim != 1 or not np.isfinite(times).all():
         raise InputError(f"{name} measurement times must be a finite 1-D array")
