@@ -37,6 +37,7 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.checks import first_non_finite
 from curvitrack.control.autopilot_config import AutopilotConfig
 from curvitrack.control.mission import (
     DeckForecast,
@@ -182,7 +183,7 @@ class Autopilot:
             status, solve_time, planned = f"fallback: not solved ({error})", 0.0, None
             velocity, rate = np.full(3, math.nan), math.nan
         braking = status.startswith("fallback") or not (
-            np.isfinite(velocity).all() and math.isfinite(rate)
+            first_non_finite(velocity) < 0 and math.isfinite(rate)
         )
         if braking:
             self._fail(t, "mpc", status)
@@ -218,7 +219,7 @@ class Autopilot:
             raise InputError(f"uav_state must be a numeric array of shape ({N_STATES},)") from None
         if state.shape != (N_STATES,):
             raise InputError(f"uav_state must have shape ({N_STATES},), got {state.shape}")
-        if not np.isfinite(state).all():
+        if first_non_finite(state) >= 0:
             bad = np.flatnonzero(~np.isfinite(state))
             raise InputError(f"uav_state is not finite at index {int(bad[0])}")
         return state

@@ -31,7 +31,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from curvitrack.compiled import compiled
+from curvitrack.checks import first_non_finite
 from curvitrack.control.mission_config import (
     MissionConfig,
     VehicleLimits,
@@ -72,15 +72,6 @@ class LandingPhase(StrEnum):
 _FORECAST_FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "heading", "heading_rate")
 
 
-@compiled
-def _first_non_finite(values: NDArray[np.float64]) -> int:
-    """Index of the first non-finite entry of ``values`` (1-D); -1 when all are finite."""
-    for index in range(len(values)):
-        if not math.isfinite(values[index]):
-            return index
-    return -1
-
-
 @dataclass(frozen=True)
 class DeckForecast:
     """The deck centre's predicted motion at the MPC's reference times (world frame ENU, SI units).
@@ -113,7 +104,7 @@ class DeckForecast:
                     f"deck forecast {name} has {len(value)} samples, t has {len(values[0])}"
                 )
         for name, value in zip(_FORECAST_FIELDS, values, strict=True):
-            index = _first_non_finite(value)
+            index = first_non_finite(value)
             if index >= 0:
                 raise InputError(f"deck forecast {name} is not finite at index {index}")
             object.__setattr__(self, name, value)
@@ -221,7 +212,7 @@ class MissionInputs:
         state = np.asarray(self.uav_state, dtype=float)
         if state.shape != (N_STATES,):
             raise InputError(f"uav_state must have shape ({N_STATES},), got {state.shape}")
-        if not np.isfinite(state).all():
+        if first_non_finite(state) >= 0:
             bad = np.flatnonzero(~np.isfinite(state))
             raise InputError(f"uav_state is not finite at index {int(bad[0])}")
         object.__setattr__(self, "uav_state", state)

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.checks import first_non_finite
 from curvitrack.compiled import compiled
 from curvitrack.control.uav_model import N_STATES
 from curvitrack.control.uav_model import UavState as S
@@ -167,6 +168,10 @@ def _profile_column(name: str, value: ArrayLike, n: int) -> Array:
     """``value`` (a number or (n,) numbers) as a finite (n,) column."""
     if isinstance(value, float | int) and math.isfinite(value):
         return np.full(n, float(value))
+    if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
+        if first_non_finite(value) < 0:  # the mission's profiles: no broadcast needed
+            return value
+        raise InputError(f"{name} must be finite")
     try:
         column = np.broadcast_to(np.asarray(value, dtype=float), (n,))
     except (TypeError, ValueError):

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.checks import first_non_finite
 from curvitrack.control.condensed import AxisPrediction, build_axis_prediction
 from curvitrack.control.landing_cost import landing_cost, landing_weight
 from curvitrack.control.mission_references import braking_line
@@ -130,12 +131,6 @@ class MPCResult:
         return self.status.startswith("fallback")
 
 
-def _all_finite(array: NDArray[np.float64]) -> bool:
-    """Whether every entry is finite. Fast path: the sum of squares is finite; it also overflows
-    for entries beyond ~1e154, so only then are the entries checked one by one."""
-    return math.isfinite(np.vdot(array, array)) or bool(np.isfinite(array).all())
-
-
 def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
     """``value`` as a float array of ``shape``; a ValueError names the argument and a bad index."""
     try:
@@ -144,7 +139,7 @@ def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.f
         raise InputError(f"{name} must be a numeric array of shape {shape}") from None
     if array.shape != shape:
         raise InputError(f"{name} must have shape {shape}, got {array.shape}")
-    if not _all_finite(array):
+    if first_non_finite(array) >= 0:
         index = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
         shown = index[0] if len(index) == 1 else index
         raise InputError(f"{name}[{shown}] must be finite, got {array[index]}")

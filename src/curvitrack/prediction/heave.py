@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.checks import first_non_finite
 from curvitrack.compiled import compiled
 from curvitrack.errors import InputError
 from curvitrack.prediction.base import NON_FINITE, NOT_INCREASING, OUTLIER, UpdateResult
@@ -187,7 +188,7 @@ class HeavePredictor:
         if self.t is None:
             raise InputError("the heave predictor has no samples yet")
         h = np.atleast_1d(np.asarray(horizons, dtype=float))
-        if not np.isfinite(h).all() or (h < 0).any():
+        if first_non_finite(h) >= 0 or (h < 0).any():
             raise InputError(f"horizons must be finite and >= 0 s, got {h.tolist()}")
         now = self.t
         t = now + h

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.checks import first_non_finite
 from curvitrack.compiled import compiled
 from curvitrack.errors import InputError
 from curvitrack.geometry import world_to_body_xy, wrap_to_pi
@@ -28,7 +29,7 @@ from curvitrack.sim.trajectory import VesselTrajectory
 
 def _finite(name: str, values: ArrayLike) -> NDArray[np.float64]:
     array = np.asarray(values, dtype=float)
-    if not np.isfinite(array).all():
+    if first_non_finite(array) >= 0:
         bad = np.argwhere(~np.isfinite(array))[0]
         raise InputError(f"{name} is not finite at index {tuple(int(i) for i in bad)}")
     return array

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.checks import first_non_finite
 from curvitrack.control.constraints import ConstraintSet, constraint_set
 from curvitrack.errors import InputError
 from curvitrack.sim.quadrotor import QuadrotorState
@@ -130,7 +131,7 @@ def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.f
     array = np.asarray(value, dtype=float)
     if array.shape != shape:
         raise InputError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.isfinite(array).all():
+    if first_non_finite(array) >= 0:
         bad = np.flatnonzero(~np.isfinite(array))
         raise InputError(f"{name}[{bad[0]}] must be finite, got {array.ravel()[bad[0]]}")
     return array

@@ -35,6 +35,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.checks import first_non_finite
 from curvitrack.compiled import compiled
 from curvitrack.errors import InputError
 from curvitrack.geometry import world_to_body_xy, wrap_to_pi
@@ -98,9 +99,8 @@ class DeckState:
             block = np.empty((len(_DECK_FIELDS), n))
             for row, value in zip(block, values, strict=True):
                 row[...] = value
-        finite = np.isfinite(block)
-        if not finite.all():
-            field_index, index = np.argwhere(~finite)[0]
+        if first_non_finite(block) >= 0:
+            field_index, index = np.argwhere(~np.isfinite(block))[0]
             raise InputError(
                 f"deck state {_DECK_FIELDS[field_index]} is not finite at index {int(index)}"
             )
