@@ -114,18 +114,9 @@ class HeavePredictor:
                 return self._reject(OUTLIER)
             self._fit = result[0], result[1]
         self.t = t
-        times, heights = self._times, self._heights
-        times.append(t)
-        heights.append(z)
-        while times[0] < t - c.window_s:
-            times.popleft()
-            heights.popleft()
-        recent_times, recent_heights = self._recent_times, self._recent_heights
-        recent_times.append(t)
-        recent_heights.append(z)
-        while recent_times[0] < t - c.nowcast_window_s:
-            recent_times.popleft()
-            recent_heights.popleft()
+        times = self._times
+        _slide(times, self._heights, t, z, c.window_s)
+        _slide(self._recent_times, self._recent_heights, t, z, c.nowcast_window_s)
         span = t - times[0]
         needed = 1.0 / c.min_frequency_hz - 0.5 / c.resample_rate_hz
         if t - self._last_fit >= c.refit_interval_s and span >= needed:
@@ -225,6 +216,15 @@ class HeavePredictor:
             times, values, self.frequencies, theta, self._t0, now, order, c.measurement_std
         )
         return level, rate
+
+
+def _slide(times: deque[float], heights: deque[float], t: float, z: float, span: float) -> None:
+    """Append the sample (t, z) to a window and drop the samples older than ``span`` [s]."""
+    times.append(t)
+    heights.append(z)
+    while times[0] < t - span:
+        times.popleft()
+        heights.popleft()
 
 
 @compiled

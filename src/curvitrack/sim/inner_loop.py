@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from curvitrack.checks import first_non_finite
+from curvitrack.configbase import require_finite
 from curvitrack.control.constraints import ConstraintSet, constraint_set
 from curvitrack.errors import InputError
 from curvitrack.sim.quadrotor import QuadrotorState
@@ -137,16 +138,6 @@ def _finite(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.f
     return array
 
 
-def _finite_number(name: str, value: float) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise InputError(f"{name}[0] must be finite, got {number}")
-    return number
-
-
 class InnerLoop:
     """Reference tracker -> SE(3) controller (both at ``controller.rate``) -> rate loop and mixer.
 
@@ -180,12 +171,12 @@ class InnerLoop:
         """The MPC's reference at time ``t`` [s]: world-frame velocity [m/s] (3,) and heading
         rate [rad/s]. It is held until the next one; after ``hover_timeout`` without one the UAV
         hovers."""
-        time = _finite_number("t", t)
+        time = require_finite("t", t)
         previous = self.array[LOOP_REFERENCE_TIME]
         if time < previous:  # False before the first reference (NaN)
             raise InputError(f"reference time {time} s is before the previous one {previous} s")
         target = _finite("velocity", velocity, (3,))
-        rate = _finite_number("heading_rate", heading_rate)
+        rate = require_finite("heading_rate", heading_rate)
         loop = self.array
         loop[LOOP_TARGET_VELOCITY : LOOP_TARGET_VELOCITY + 3] = target
         loop[LOOP_TARGET_HEADING_RATE] = rate
