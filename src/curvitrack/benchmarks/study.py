@@ -5,10 +5,10 @@ this process (``--workers 1``) and on a 2-process Dask LocalCluster (the study e
 :mod:`curvitrack.studies.engine`), each into a fresh temporary store, in ``--rounds`` adjacent
 pairs; the speed-up is the median of the pairs' ratios (the shared machine's speed drifts between
 minutes: one pair's two runs see nearly the same machine). The cluster is started and every
-process has imported the simulator before the clock starts: the figure is the study's
-throughput, not the cluster's start-up (a one-off per command, printed beside it). Goal: a
-speed-up of at least 1.8 on a 2-core machine. ``--json`` prints ``{"attempts_per_s_1",
-"attempts_per_s_2", "speedup", "speedups", ...}``.
+process has imported the simulator and loaded its compiled kernels before the clock starts: the
+figure is the study's throughput, not the cluster's start-up (a one-off per command, printed
+beside it). Goal: a speed-up of at least 1.8 on a 2-core machine. ``--json`` prints
+``{"attempts_per_s_1", "attempts_per_s_2", "speedup", "speedups", ...}``.
 """
 
 from __future__ import annotations
@@ -22,9 +22,14 @@ GOAL_SPEEDUP = 1.8
 
 
 def _warm(_: int) -> bool:
-    """A task that makes a worker import the closed loop (untimed)."""
-    import curvitrack.sim.closed_loop  # noqa: F401
+    """A task that makes a worker import the closed loop and load its compiled kernels from the
+    cache (a short chase that lands; untimed: ~0.3 s per process, a one-off like the import)."""
+    from curvitrack.configbase import build_config
+    from curvitrack.sim.chase_config import ChaseConfig
+    from curvitrack.sim.closed_loop import run_chase
 
+    warm_up = {"duration": 8.0, "landing_time": 1.0}  # following, landing, touching down
+    run_chase(build_config(ChaseConfig, warm_up, "bench study warm-up"), "curvitrack", 0)
     return True
 
 
@@ -41,9 +46,10 @@ def _rate(engine, config, total: int) -> float:
 @click.option(
     "--attempts",
     type=int,
-    default=8,
+    default=16,
     show_default=True,
-    help="Attempts per method (fewer leave one worker idle at the end of each run).",
+    help="Attempts per method (fewer leave one worker idle at the end of each run for a larger "
+    "share of it).",
 )
 @click.option(
     "--rounds",
@@ -71,7 +77,7 @@ def study(attempts: int, rounds: int, as_json: bool) -> None:
         client = two.client()
         client.gather(client.map(_warm, range(2), pure=False))
         startup = time.perf_counter() - start
-        _warm(0)  # this process imports the closed loop too, untimed
+        _warm(0)  # this process warms up too, untimed
         pairs = [(_rate(one, config, total), _rate(two, config, total)) for _ in range(rounds)]
     ratios = [b / a for a, b in pairs]
     result = {

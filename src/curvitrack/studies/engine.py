@@ -281,7 +281,7 @@ class Engine:
                         raise KeyboardInterrupt
                     ready = arrivals.next_batch(block=False)
                     if not ready:
-                        time.sleep(0.2)
+                        time.sleep(POLL_INTERVAL_S)
                         continue
                     for future in ready:
                         attempt = pending.pop(future)
@@ -309,6 +309,9 @@ class Engine:
             raise
 
 
+#: how long the client waits before looking for arrived results again [s] (and for Ctrl-C):
+#: short against an attempt (~0.1-1 s), so the last results of a run are not left waiting
+POLL_INTERVAL_S = 0.02
 #: how often a task the cluster cancelled (lost) is submitted again before its attempt fails
 RESUBMITS = 3
 #: seconds the Dask client and local cluster get to close (Dask's own default, 5 s, was
