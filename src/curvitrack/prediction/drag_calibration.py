@@ -46,6 +46,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -267,7 +268,7 @@ def _clipped_mean(squared: NDArray[np.float64]) -> float:
 @compiled
 def _quadratic_fit(
     data: NDArray[np.float64],
-) -> tuple[float, NDArray[np.float64], NDArray[np.float64], float, float, float] | None:
+) -> tuple[float, NDArray[Any], NDArray[Any], float, float, float] | None:
     """Least-squares quadratics in time of x, y, heading over the window ``data`` (n, 4: t, x,
     y, heading), centred on the window's middle: (last time [s], coefficients (3, 3): rows
     value, rate, half acceleration, columns x, y, heading; the normal equations' inverse (3, 3);

@@ -26,6 +26,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from curvitrack.errors import InputError
 from curvitrack.prediction.measurements import (
     ImuMeasurement,
     PoseMeasurement,
@@ -139,10 +140,13 @@ class SensorSuite:
         sensor = self.gnss if name == "gnss" else self.imu
         return sensor.measure(world.t, world.deck_truth())
 
-    def _gear_height(self, world: ChaseWorld, camera: CameraPose) -> float | None:
+    def _gear_height(self, world: ChaseWorld, uav: CameraPose) -> float | None:
         """The rangefinder's reading as the gear's height above the surface below [m]: the range
-        times the cosine of the tilt, plus the mount's height, minus the gear height."""
-        position, rotation = camera.position, camera.rotation
+        times the cosine of the tilt, plus the mount's height, minus the gear height. ``uav``
+        is the UAV's pose with its rotation (:meth:`ChaseWorld.camera_pose`)."""
+        position, rotation = uav.position, uav.rotation
+        if rotation is None:
+            raise InputError("the rangefinder needs the UAV's rotation, not only its heading")
         deck_centre, deck_rotation = world.deck_pose()
         reading = self.rangefinder.measure(
             position,
