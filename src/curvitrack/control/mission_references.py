@@ -27,6 +27,7 @@ from curvitrack.compiled import compiled
 from curvitrack.control.uav_model import N_STATES
 from curvitrack.control.uav_model import UavState as S
 from curvitrack.errors import InputError
+from curvitrack.geometry import unwrap_headings
 
 if TYPE_CHECKING:
     from curvitrack.control.mission import DeckForecast
@@ -108,9 +109,9 @@ def track_deck(
     ref = np.zeros((n, N_STATES))
     f = forecast
     _fill_reference(
-        ref, f.t, (f.x, f.vx, f.y, f.vy, f.z, f.vz, f.heading, f.heading_rate),
-        float(uav_heading), height, rate,
+        ref, f.t, (f.x, f.vx, f.y, f.vy, f.z, f.vz, f.heading_rate), height, rate
     )  # fmt: skip
+    unwrap_headings(float(uav_heading), f.heading, out=ref[:, S.HEADING])
     return ref
 
 
@@ -119,40 +120,25 @@ _COLUMNS = tuple(
     int(c) for c in (S.X, S.VX, S.AX, S.Y, S.VY, S.AY, S.Z, S.VZ, S.AZ, S.HEADING,
                      S.HEADING_RATE, S.HEADING_ACC)
 )  # fmt: skip
-_X, _VX, _AX, _Y, _VY, _AY, _Z, _VZ, _AZ, _HEADING, _HEADING_RATE, _HEADING_ACC = _COLUMNS
+_X, _VX, _AX, _Y, _VY, _AY, _Z, _VZ, _AZ, _, _HEADING_RATE, _HEADING_ACC = _COLUMNS
 
 
 @compiled
 def _fill_reference(
-    ref: Array, t: Array, deck: tuple[Array, Array, Array, Array, Array, Array, Array, Array],
-    uav_heading: float, height: Array, rate: Array,
+    ref: Array, t: Array, deck: tuple[Array, Array, Array, Array, Array, Array, Array],
+    height: Array, rate: Array,
 ) -> None:  # fmt: skip
-    """:func:`track_deck`'s rows into ``ref`` (N, 12) from the forecast's times ``t`` and its
-    (x, vx, y, vy, z, vz, heading, heading rate) columns ``deck``.
-
-    The headings are unwrapped as :func:`~curvitrack.geometry.unwrap_headings` does; the
-    accelerations are central differences of the rates inside, one-sided at the ends (what
-    ``np.gradient`` gives for even steps).
-    """
-    x, vx, y, vy, z, vz, heading, heading_rate = deck
+    """:func:`track_deck`'s rows but the headings into ``ref`` (N, 12) from the forecast's
+    times ``t`` and its (x, vx, y, vy, z, vz, heading rate) columns ``deck``: the accelerations
+    are central differences of the rates inside, one-sided at the ends (what ``np.gradient``
+    gives for even steps)."""
+    x, vx, y, vy, z, vz, heading_rate = deck
     n = len(t)
-    continuous = True
-    previous = uav_heading
     for i in range(n):
         ref[i, _X], ref[i, _VX] = x[i], vx[i]
         ref[i, _Y], ref[i, _VY] = y[i], vy[i]
         ref[i, _Z], ref[i, _VZ] = z[i] + height[i], vz[i] + rate[i]
-        ref[i, _HEADING], ref[i, _HEADING_RATE] = heading[i], heading_rate[i]
-        step = heading[i] - previous
-        continuous = continuous and -3.0 < step < 3.0
-        previous = heading[i]
-    if not continuous:  # the start plus the running sum of the wrapped steps
-        turned = 0.0
-        previous = uav_heading
-        for i in range(n):
-            turned += (heading[i] - previous + math.pi) % (2.0 * math.pi) - math.pi
-            previous = heading[i]
-            ref[i, _HEADING] = uav_heading + turned
+        ref[i, _HEADING_RATE] = heading_rate[i]
     if n < 2:
         return
     for i in range(n):

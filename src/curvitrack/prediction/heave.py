@@ -159,20 +159,11 @@ class HeavePredictor:
             refined.append(2 * math.pi * (freqs[k] + offset * step))
         self.frequencies = np.array(sorted(refined))
         self._t0 = times[-1]
-        H = self._regressors(times)
+        H = _regressors(times - self._t0, self.frequencies)
         theta, *_ = np.linalg.lstsq(H, values, rcond=None)
         P = c.measurement_std**2 * np.linalg.pinv(H.T @ H)
         # float64 in, float64 out (numpy's stubs say only "floating"): no conversion happens
         self._fit = np.asarray(theta, dtype=np.float64), np.asarray(P, dtype=np.float64)
-
-    def _regressors(self, t: Array) -> Array:
-        """Rows [1, cos(w_i tau), sin(w_i tau), ...] for tau = t - t0, shape (N, 1 + 2 m)."""
-        phase = np.outer(np.asarray(t) - self._t0, self.frequencies)
-        H = np.empty((len(phase), 1 + 2 * len(self.frequencies)))
-        H[:, 0] = 1.0
-        H[:, 1::2] = np.cos(phase)
-        H[:, 2::2] = np.sin(phase)
-        return H
 
     def predict(self, horizons: ArrayLike) -> HeavePrediction:
         """Deck z, dz/dt and std of z ``horizons`` (>= 0) seconds after the latest sample."""
@@ -255,15 +246,32 @@ def _innovation(
 
 
 @compiled
+def _fill_row(tau: float, frequencies: Array, row: Array) -> None:
+    """The regressors [1, cos(w_i tau), sin(w_i tau), ...] at ``tau`` = t - t0 [s] into ``row``
+    (1 + 2 m,)."""
+    row[0] = 1.0
+    for i in range(len(frequencies)):
+        row[1 + 2 * i] = math.cos(tau * frequencies[i])
+        row[2 + 2 * i] = math.sin(tau * frequencies[i])
+
+
+@compiled
+def _regressors(tau: Array, frequencies: Array) -> Array:
+    """The regressor rows at ``tau`` = t - t0 [s] (N,), shape (N, 1 + 2 m)."""
+    H = np.empty((len(tau), 1 + 2 * len(frequencies)))
+    for j in range(len(tau)):
+        _fill_row(tau[j], frequencies, H[j])
+    return H
+
+
+@compiled
 def _mode_sum(tau: float, frequencies: Array, theta: Array, row: Array) -> tuple[float, float]:
     """The mode model's z [m] and dz/dt [m/s] at ``tau`` = t - t0 [s]; ``row`` (1 + 2 m,) takes
-    the regressors [1, cos(w_i tau), sin(w_i tau), ...]."""
-    row[0] = 1.0
+    the regressors (:func:`_fill_row`)."""
+    _fill_row(tau, frequencies, row)
     z, vz = theta[0], 0.0
     for i in range(len(frequencies)):
-        w = frequencies[i]
-        c, s = math.cos(tau * w), math.sin(tau * w)
-        row[1 + 2 * i], row[2 + 2 * i] = c, s
+        w, c, s = frequencies[i], row[1 + 2 * i], row[2 + 2 * i]
         z += theta[1 + 2 * i] * c + theta[2 + 2 * i] * s
         vz += w * (theta[2 + 2 * i] * c - theta[1 + 2 * i] * s)
     return z, vz

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from curvitrack.checks import first_non_finite
 from curvitrack.compiled import compiled
 from curvitrack.errors import InputError
-from curvitrack.geometry import world_to_body_xy, wrap_to_pi
+from curvitrack.geometry import wrap_to_pi
 from curvitrack.sim.sensor_config import CameraConfig, FollowerCameraConfig
 from curvitrack.sim.trajectory import VesselTrajectory
 
@@ -61,22 +61,6 @@ class CameraPose:
         return self.yaw if self.rotation is None else self.rotation
 
 
-def to_body_frame(
-    camera_position: ArrayLike, orientation: ArrayLike, point_world: ArrayLike
-) -> NDArray[np.float64]:
-    """Body-frame vectors d = R_wb^T (p - c) [m] camera -> points, shaped like the input."""
-    c = _points("camera_position", camera_position)
-    p = _points("point_world", point_world)
-    rotation = _finite("camera orientation", orientation)
-    delta = p - c
-    if rotation.ndim >= 2:
-        if rotation.shape[-2:] != (3, 3):
-            raise InputError(f"camera rotation must be (3, 3) or (N, 3, 3), got {rotation.shape}")
-        return np.einsum("...ji,...j->...i", rotation, delta)
-    bx, by = world_to_body_xy(rotation, delta[..., 0], delta[..., 1])
-    return np.stack(np.broadcast_arrays(bx, by, delta[..., 2]), axis=-1)
-
-
 class PinholeCamera:
     """Field-of-view and range test of a downward-looking pinhole camera (module docstring)."""
 
@@ -88,22 +72,18 @@ class PinholeCamera:
         self._tan_forward = wide if forward_is_wide else narrow
         self._tan_lateral = narrow if forward_is_wide else wide
 
-    def in_image(self, body_vectors: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Whether body-frame vectors (..., 3) project inside the image, in front of the camera."""
-        depth = -body_vectors[..., 2]
-        return (
-            (depth > 0.0)
-            & (np.abs(body_vectors[..., 0]) <= self._tan_forward * depth)
-            & (np.abs(body_vectors[..., 1]) <= self._tan_lateral * depth)
-        )
-
     def visible(
         self, camera_position: ArrayLike, orientation: ArrayLike, point_world: ArrayLike
     ) -> bool | NDArray[np.bool_]:
-        """Whether world point(s) are in the image and within ``max_range`` (bool or (N,) bools)."""
-        d = to_body_frame(camera_position, orientation, point_world)
-        seen = self.in_image(d) & (np.linalg.norm(d, axis=-1) <= self.config.max_range)
-        return bool(seen) if seen.ndim == 0 else seen
+        """Whether world point(s) are in the image and within ``max_range`` (a bool for one
+        point seen from one pose, else (N,) bools). ``orientation``: the yaw [rad] (scalar or
+        (N,)) of a level camera, or R_wb (3, 3) or (N, 3, 3)."""
+        points = _points("point_world", point_world)
+        position = _points("camera_position", camera_position)
+        orientation = _finite("camera orientation", orientation)
+        seen, _ = self._visibility(points, np.zeros(1), position, orientation, corners=False)
+        single = points.ndim == 1 and position.ndim == 1 and orientation.ndim in (0, 2)
+        return bool(seen[0]) if single else seen
 
     def marker_visible(
         self, camera: CameraPose, marker_position: ArrayLike, marker_heading: ArrayLike
@@ -117,10 +97,22 @@ class PinholeCamera:
         Returns:
             ``(visible, range)`` as (N,) arrays (N = 1 for single inputs).
         """
-        centre = np.atleast_2d(_points("marker_position", marker_position))
-        heading = np.atleast_1d(_finite("marker_heading", marker_heading))
-        position = np.atleast_2d(_points("camera_position", camera.position))
-        orientation = _finite("camera orientation", camera.orientation)
+        return self._visibility(
+            _points("marker_position", marker_position),
+            _finite("marker_heading", marker_heading),
+            _points("camera_position", camera.position),
+            _finite("camera orientation", camera.orientation),
+            corners=self.config.require_corners,
+        )
+
+    def _visibility(
+        self, centre: NDArray[np.float64], heading: NDArray[np.float64],
+        position: NDArray[np.float64], orientation: NDArray[np.float64], corners: bool,
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:  # fmt: skip
+        """The projection test (module docstring) of points or markers (with ``corners``) on
+        rows that broadcast (1 or N each); checked-finite inputs."""
+        centre, heading = np.atleast_2d(centre), np.atleast_1d(heading)
+        position = np.atleast_2d(position)
         if orientation.ndim >= 2:
             if orientation.shape[-2:] != (3, 3) or orientation.ndim > 3:
                 raise InputError(
@@ -132,12 +124,12 @@ class PinholeCamera:
         rows = {len(centre), len(heading), len(position), len(rotation)} - {1}
         if len(rows) > 1 or heading.ndim > 1:
             raise InputError(
-                f"marker and camera rows do not match: {len(centre)} marker positions, "
+                f"point and camera rows do not match: {len(centre)} points, "
                 f"{len(heading)} headings, {len(position)} camera positions, "
                 f"{len(rotation)} orientations"
             )
         c = self.config
-        half = c.marker_size / 2.0 if c.require_corners else -1.0
+        half = c.marker_size / 2.0 if corners else -1.0
         return _marker_visibility(
             centre, heading, position, rotation, self._tan_forward, self._tan_lateral,
             c.max_range, half, rows.pop() if rows else 1,
