@@ -224,7 +224,8 @@ def plant_step(
     c1: float, c2: float, c3: float, c4: float,
 ) -> None:  # fmt: skip
     """Advance the plant state ``s`` in place by ``dt`` [s] with rotor thrust commands
-    ``c1..c4`` [N] (clipped to the rotor limits): the module docstring's integration."""
+    ``c1..c4`` [N] (clipped to the rotor limits): the integration that
+    :mod:`curvitrack.sim.quadrotor` describes."""
     lo, hi = p.min_motor_thrust, p.max_motor_thrust
     blend = 1.0 - math.exp(-dt / p.motor_time_constant)
     m = STATE_MOTORS
@@ -400,9 +401,9 @@ def se3_control(
     reference: NDArray[np.float64], position: NDArray[np.float64],
     velocity: NDArray[np.float64], rotation: NDArray[np.float64],
 ) -> tuple[float, float, float, float]:  # fmt: skip
-    """One SE(3) control step of ``dt`` [s] (module docstring, stage 2) towards the tracker
-    state ``reference``; ``rotation`` is R_wb row-major (9,); ``integral`` (3,) [m/s^2] is
-    updated in place.
+    """One SE(3) control step of ``dt`` [s] (:mod:`curvitrack.sim.inner_loop`, stage 2)
+    towards the tracker state ``reference``; ``rotation`` is R_wb row-major (9,);
+    ``integral`` (3,) [m/s^2] is updated in place.
 
     Returns (collective thrust [N], body-rate command p, q, r [rad/s]).
     """
@@ -475,7 +476,7 @@ def mix_rotors(
     body_rates: NDArray[np.float64],
 ) -> tuple[float, float, float, float]:  # fmt: skip
     """Rotor thrusts [N] that give ``thrust`` [N] and the torque tracking the body-rate command
-    [rad/s] (module docstring, stage 3).
+    [rad/s] (:mod:`curvitrack.sim.inner_loop`, stage 3).
 
     When the rotors saturate, roll/pitch torque is kept before yaw torque and the collective
     is shifted (then the roll/pitch torque scaled) to fit the rotor limits.
