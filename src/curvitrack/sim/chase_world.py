@@ -27,7 +27,6 @@ from curvitrack.sim.localisation import LocalisationError
 from curvitrack.sim.quadrotor import QuadrotorState
 from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS, RealWorldConfig, real_world_simulator
 from curvitrack.sim.sensors import DeckState
-from curvitrack.sim.uav_kernels import STATE_POSITION, STATE_ROTATION
 from curvitrack.sim.uav_simulator import UAVSimulator
 from curvitrack.sim.vessel_presets import vessel_preset
 from curvitrack.sim.waves import WaveField
@@ -139,11 +138,8 @@ class ChaseWorld:
     def camera_pose(self) -> CameraPose:
         """The UAV's camera now: at its origin, looking down the body -z axis (copies of the
         plant's position [m] and rotation R_wb)."""
-        s = self.uav.quadrotor.array
-        return CameraPose(
-            position=s[STATE_POSITION : STATE_POSITION + 3].copy(),
-            rotation=s[STATE_ROTATION : STATE_ROTATION + 9].reshape(3, 3).copy(),
-        )
+        quad = self.uav.quadrotor
+        return CameraPose(position=quad.position.copy(), rotation=quad.rotation.copy())
 
     def water_elevation(self, x: float, y: float) -> float:
         """The water surface height [m] at (x, y) now."""

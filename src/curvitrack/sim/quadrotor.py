@@ -176,6 +176,11 @@ class Quadrotor:
         """Velocity [m/s] (3,), world ENU: a view of the plant's state; do not modify it."""
         return self.array[STATE_VELOCITY : STATE_VELOCITY + 3]
 
+    @property
+    def rotation(self) -> NDArray[np.float64]:
+        """R_wb (3, 3), body to world: a view of the plant's state; do not modify it."""
+        return self.array[STATE_ROTATION : STATE_ROTATION + 9].reshape(3, 3)
+
     def step(self, dt: float, motor_commands: Sequence[float]) -> None:
         """Advance the plant by ``dt`` [s] with rotor thrust commands [N] (4,), clipped to limits.
 
