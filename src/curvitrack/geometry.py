@@ -14,6 +14,8 @@ from typing import Any, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.compiled import compiled
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -61,24 +63,33 @@ def unwrap_headings(
     headings = np.asarray(headings, dtype=float)
     if out is None:
         out = np.empty_like(headings)
-    if not len(headings):
-        return out
-    steps = np.empty_like(headings)
-    np.subtract(headings[:1], start, out=steps[:1])
-    np.subtract(headings[1:], headings[:-1], out=steps[1:])
-    # min / max: NaN and inf fail the test, and huge (hostile) steps give no overflow warning
-    # (a sum of squares would)
-    if -3.0 < steps.min() and steps.max() < 3.0:
+    _unwrap_into(float(start), headings, out)
+    return out
+
+
+@compiled
+def _unwrap_into(start: float, headings: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    """:func:`unwrap_headings` into ``out`` (which may be ``headings``)."""
+    n = headings.shape[0]
+    continuous = True
+    previous = start
+    for i in range(n):
+        step = headings[i] - previous
+        previous = headings[i]
+        # NaN and inf fail the test
+        if not (-3.0 < step < 3.0):
+            continuous = False
+            break
+    if continuous:
         if out is not headings:
-            np.copyto(out, headings)
-        return out
-    # wrap_to_pi(steps) in place, then the running sum (add.accumulate: cumsum without its
-    # Python overhead)
-    steps += math.pi
-    np.mod(steps, TWO_PI, out=steps)
-    steps -= math.pi
-    np.add.accumulate(steps, out=steps)
-    return np.add(start, steps, out=out)
+            out[:] = headings
+        return
+    previous, total = start, 0.0
+    for i in range(n):
+        heading = headings[i]
+        total += (heading - previous + math.pi) % TWO_PI - math.pi  # the step, wrapped
+        previous = heading
+        out[i] = start + total
 
 
 @overload

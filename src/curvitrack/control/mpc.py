@@ -17,7 +17,9 @@ penalised by an exact L1 plus a small L2 weight. The Hessians are built once; pe
 linear terms and bounds change, and the z-axis Hessian while J2 is on. f is evaluated on the
 heights above the deck of a rollout of the previous solution's inputs from the current state, so
 every solve stays a QP; while f is negligible at every step (``landing_weight_floor``) J2 is left
-out, and an unchanged f keeps the z Hessian already in the solver.
+out, and an unchanged f keeps the z Hessian already in the solver. The per-solve vectors (the free
+response, the linear terms, the row bounds, the plan's rollout and violation) are compiled
+recursions over the horizon (:mod:`curvitrack.control.horizon_kernels`), O(Mp) per axis.
 
 Heading references are unwrapped along the horizon, starting next to the current heading, so a
 reference across +-pi turns the short way. ``u_{-1}`` is the first input of the previous solution.
@@ -25,7 +27,6 @@ reference across +-pi turns the short way. ``u_{-1}`` is the first input of the 
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from dataclasses import dataclass
@@ -35,6 +36,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from curvitrack.checks import first_non_finite
 from curvitrack.control.condensed import AxisPrediction, build_axis_prediction
+from curvitrack.control.horizon_kernels import (
+    plan_violation,
+    qp_terms,
+    roll_plan,
+    rollout,
+    row_bounds,
+)
 from curvitrack.control.landing_cost import landing_cost, landing_weight
 from curvitrack.control.mission_references import braking_line
 from curvitrack.control.mpc_config import MPCConfig
@@ -48,6 +56,7 @@ from curvitrack.control.qp_solvers import (
     QPProblem,
 )
 from curvitrack.control.uav_model import (
+    ACCELERATION,
     AXES,
     AXIS_ORDER,
     N_AXES,
@@ -62,6 +71,7 @@ from curvitrack.geometry import unwrap_headings
 
 _Z_AXIS = AXES.index("z")
 _HEADING = POSITION[AXES.index("heading")]
+_Z_POSITION = POSITION[_Z_AXIS]
 _VELOCITY_COMMAND = np.array(VELOCITY[:3])  # x, y, z velocity in the state
 _HEADING_RATE = int(VELOCITY[3])
 _N_SLACK = 2  # one slack for the speed bound, one for the acceleration bound, per axis
@@ -159,17 +169,13 @@ class LandingMPC:
         self.model = TripleIntegratorModel(cfg.dt_p)
         mp, mc = self._mp, self._mc = cfg.prediction_horizon, cfg.control_horizon
         prediction = build_axis_prediction(cfg.dt_p, mp, mc)
-        # Flattened in (order, step) order (positions, then speeds, then accelerations of the
-        # Mp steps): free = phi @ s_0 and forced = gamma @ U, both (3 Mp,); phi_t = phi'
-        # (3, 3 Mp) gives the free responses of all axes as (4, 3) @ phi_t.
-        phi = prediction.phi.transpose(1, 0, 2).reshape(AXIS_ORDER * mp, AXIS_ORDER)
-        self._phi_t = phi.T.copy()
+        # Forced responses (3 Mp, Mc) in (order, step) order (positions, then speeds, then
+        # accelerations of the Mp steps) for the Hessians; the speed rows (Mp, Mc) for J2's.
+        # Per solve, the free response, the linear terms and the plan are recursions over the
+        # horizon with one axis' D', E' (control/horizon_kernels.py), not products with these.
         self._gamma = prediction.gamma.transpose(1, 0, 2).reshape(AXIS_ORDER * mp, mc)
-        self._gamma_t = np.ascontiguousarray(self._gamma.T)  # (Mc, 3 Mp): U' Gamma' per axis
-        # Position and speed rows (Mp, Mc), contiguous for the per-solve products.
-        self._gamma_p = np.ascontiguousarray(prediction.gamma[:, 0, :])
         self._gamma_v = np.ascontiguousarray(prediction.gamma[:, 1, :])
-        self._index_maps()
+        self._d_axis, self._e_axis = self.model.d_axis, self.model.e_axis
         self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
         self._tau = cfg.dt_p * np.arange(1, mp + 1, dtype=np.float64)  # reference rows ahead [s]
         self._buffers()
@@ -190,59 +196,32 @@ class LandingMPC:
         self.reset()
 
     def _buffers(self) -> None:
-        """Per-solve buffers (per-axis layout: (4, 3 Mp) in (order, step) order per axis), so
-        that ``solve`` allocates little."""
-        mp, mc, n_states = self._mp, self._mc, N_AXES * self._mp * AXIS_ORDER
-        self._frees = np.empty((N_AXES, mp * AXIS_ORDER))
-        self._residual = np.empty((N_AXES, mp * AXIS_ORDER))
-        self._reference_axes = np.empty((N_AXES, mp * AXIS_ORDER))  # the reference, unwrapped
-        self._reference_headings = self._reference_axes[AXES.index("heading"), :mp]
-        self._change_term = np.empty(N_AXES)  # 2 T u_prev
-        # The plan: the predicted states (4, 3 Mp) and then the jerks (Mc, 4), one buffer, and
-        # its |entry| bounds (position: none) for the violation.
-        self._plan = np.empty(n_states + mc * N_INPUTS)
-        self._plan_states = self._plan[:n_states].reshape(N_AXES, mp * AXIS_ORDER)
-        self._plan_inputs = self._plan[n_states:].reshape(mc, N_INPUTS)
-        self._plan_excess = np.empty_like(self._plan)
-        state_limits = np.stack((np.full(N_AXES, np.inf), self._speed, self._acc), 1)
-        self._plan_limits = np.concatenate(
-            (np.repeat(state_limits, mp, 1).ravel(), np.tile(self._jerk, mc))
-        )
-
-    def _index_maps(self) -> None:
-        """Index maps between the state layout (Mp, 12) and the per-axis layout (4, 3 Mp)."""
-        mp = self._mp
-        step, axis, order = np.meshgrid(
-            np.arange(mp), np.arange(N_AXES), np.arange(AXIS_ORDER), indexing="ij"
-        )
-        self._to_states = (axis * mp * AXIS_ORDER + order * mp + step).ravel()
-        self._to_axes = np.argsort(self._to_states)
+        """Per-solve buffers (the 12-state layout, (Mp, 12)), so that ``solve`` allocates
+        little."""
+        mp, mc = self._mp, self._mc
+        self._frees = np.empty((mp, N_STATES))  # the free response x_free,1 .. x_free,Mp
+        self._residual = np.empty((mp, N_STATES))  # the per-step weights y of the linear terms
+        self._headings = np.empty(mp)  # the reference's headings, unwrapped
+        self._previous_plan = np.empty((mp, N_STATES))  # the previous jerks' rollout (J2's f)
+        self._no_deck_vz = np.zeros(mp)  # deck_vz with J2 off (never written)
+        self._plan_inputs = np.empty((mc, N_INPUTS))  # the jerks the QPs return
 
     def _cost(self, prediction: AxisPrediction) -> None:
-        """J1's Hessians and gradient maps per axis (paper eq. 8)."""
+        """J1's Hessians per axis and S's diagonal (paper eq. 8)."""
         cfg, mp, mc = self.config, self._mp, self._mc
         weights = cfg.state_weights.per_axis()
         self._changes = cfg.input_change_weights.per_axis()
-        self._two_changes = 2.0 * self._changes  # f_0 has -2 T u_prev (the first input change)
         dd = prediction.difference.T @ prediction.difference
-        # J1 per axis: 0.5 U' H U + f' U with f = G_a @ (free - ref) - 2 T_a u_prev e_0,
-        # G_a = 2 Gamma' W_a. Consecutive axes with equal weights (x, y and z by default) share
-        # one G: (axes, G) pairs, less memory for every solve to read.
+        # J1 per axis: 0.5 U' H U + f' U with f = 2 Gamma' W_a (free - ref) - 2 T_a u_prev e_0
+        # (horizon_kernels.qp_terms).
         self._hessians = np.empty((N_AXES, mc, mc))
         for axis in range(N_AXES):
             w = np.repeat(weights[axis], mp)
             self._hessians[axis] = (
                 2.0 * (self._gamma.T * w) @ self._gamma + 2.0 * self._changes[axis] * dd
             )
-        self._gradients: list[tuple[slice, NDArray[np.float64]]] = []
-        for _, run in itertools.groupby(range(N_AXES), key=lambda axis: tuple(weights[axis])):
-            axes = list(run)
-            w = np.repeat(weights[axes[0]], mp)
-            # Stored transposed, G_a' (3 Mp, Mc): f of all the axes is one (axes, 3 Mp) @ G_a'.
-            gradient_t = np.ascontiguousarray((2.0 * self._gamma.T * w).T)
-            self._gradients.append((slice(axes[0], axes[-1] + 1), gradient_t))
+        self._state_weights = np.concatenate(weights)  # diag(S) in the state layout (12,)
         self._linear = np.empty((N_AXES, mc))
-        self._linear_first = self._linear[:, 0]  # f_0 of every axis (a view)
 
     def _hard_constraints(self, prediction: AxisPrediction) -> tuple[int, int, int]:
         """The hard QPs' rows and bounds; returns (axes per group, groups, jerks per group)."""
@@ -251,14 +230,10 @@ class LandingMPC:
         # Column-major (qpmad's layout) and one array for every axis: the four per-axis backends
         # then share one copy of it instead of making one each (less memory per solve to read).
         self._hard_rows = np.asfortranarray(np.vstack((self._gamma_v, prediction.gamma[:, 2, :])))
-        row_limits = np.stack(  # (axis, speed | acceleration, step)
-            (np.repeat(self._speed[:, None], mp, 1), np.repeat(self._acc[:, None], mp, 1)), 1
-        )
-        self._signed_row_limits = np.stack((-row_limits, row_limits))  # (lower | upper, ...)
         # The hard QPs' bounds as the backends take them: lower and upper, one row per axis
         # group: the group's jerk bounds, then its rows (BlockDiagonal order). _row_bounds views
-        # the rows as (lower | upper, axis, v | a, step) for _hard_bounds; the jerk bounds are
-        # constant.
+        # the rows as (lower | upper, axis, v | a, step) for horizon_kernels.row_bounds; the jerk
+        # bounds are constant.
         group_size = 1 if cfg.split_axes else N_AXES
         n_groups = N_AXES // group_size
         jerks = group_size * mc
@@ -326,8 +301,8 @@ class LandingMPC:
         self._z_weights = self._zero_weights
         self._z_hessian = self._hessians[_Z_AXIS]
         # The backends are set up with the problem of a zero free response and zero f.
-        zero_frees = np.zeros((N_AXES, self._mp * AXIS_ORDER))
-        self._hard_bounds(zero_frees)
+        zero_frees = np.zeros((self._mp, N_STATES))
+        row_bounds(zero_frees, self._speed, self._acc, self._row_bounds)
         self._linear.fill(0.0)
         for group in self._groups:
             hessians = [self._hessians[axis] for axis in group.axes]
@@ -377,29 +352,28 @@ class LandingMPC:
         """
         start = time.perf_counter()
         state, reference, deck = self._validate(state, reference, deck_z, deck_vz)
-        self._take_reference(float(state[_HEADING]), reference)
+        unwrap_headings(float(state[_HEADING]), reference[:, _HEADING], out=self._headings)
         previous_input = self._previous_inputs[0].copy()
-        # Free responses of all axes, (N_AXES, 3 Mp) in (order, step) order.
-        frees = np.matmul(state.reshape(N_AXES, AXIS_ORDER), self._phi_t, out=self._frees)
         self._qp_time_s = 0.0
         try:
-            solved, status = self._solve_axes(frees, deck, previous_input)
+            solved, status = self._solve_axes(state, reference, deck, previous_input)
         except Exception as error:
             solved, status = False, f"{type(error).__name__}: {error}"
+        states = np.empty((self._mp, N_STATES))  # the result's own array
         if solved:
-            # The plan's states: the forced responses of its jerks plus the free responses.
-            np.matmul(self._plan_inputs.T, self._gamma_t, out=self._plan_states)
-            self._plan_states += frees
-            violation = self._violation()
-            if not violation < math.inf:  # NaN or inf: a non-finite jerk
+            violation = roll_plan(
+                self._d_axis, self._e_axis, state, self._plan_inputs,
+                self._speed, self._acc, self._jerk, states,
+            )  # fmt: skip
+            if not violation < math.inf:  # NaN: a non-finite jerk or predicted state
                 solved, status = False, "non-finite solver output"
         if not solved:
             status = f"fallback: {status}"
             self.reset()
-            self._plan_braking(state)
-            violation = self._violation()
-        # New arrays in the result's layouts, (Mp, 12) and (Mc, 4).
-        states = self._plan_states.take(self._to_states).reshape(self._mp, N_STATES)
+            states = self._braking_plan(state)
+            violation = plan_violation(
+                states, self._plan_inputs, self._speed, self._acc, self._jerk
+            )
         inputs = self._plan_inputs.copy()
         if solved:
             self._previous_inputs = inputs.copy()
@@ -461,12 +435,6 @@ class LandingMPC:
             return QpmadBackend(cfg.qpmad_tolerance, cfg.solver_time_limit_s, cfg.qpmad_iter_limit)
         return OsqpBackend(cfg.osqp_eps, cfg.solver_time_limit_s)
 
-    def _hard_bounds(self, frees: NDArray[np.float64]) -> None:
-        """Fill the hard QPs' row bounds (all axes), ``-limit - free <= G U <= limit - free``,
-        for the free responses (4, 3 Mp)."""
-        free_va = frees.reshape(N_AXES, AXIS_ORDER, self._mp)[:, 1:]  # (axis, v | a, step)
-        np.subtract(self._signed_row_limits, free_va, out=self._row_bounds)
-
     def _axis_hessian(self, axis: int) -> NDArray[np.float64]:
         """The J1 (+ J2 for z) Hessian of one axis as the hard backends currently hold it."""
         return self._z_hessian if axis == _Z_AXIS else self._hessians[axis]
@@ -476,7 +444,7 @@ class LandingMPC:
     ) -> QPProblem:
         """The group's soft QP: the axis QPs with their two slacks each, stacked."""
         stack = group.soft_stack
-        bounds = [self._soft_bounds(axis, frees[axis]) for axis in group.axes]
+        bounds = [self._soft_bounds(axis, frees) for axis in group.axes]
         return QPProblem(
             stack.matrix([self._soft_hessian(self._axis_hessian(axis)) for axis in group.axes]),
             stack.vector([self._soft_linear(linear[axis]) for axis in group.axes]),
@@ -486,11 +454,11 @@ class LandingMPC:
         )
 
     def _soft_bounds(
-        self, axis: int, free: NDArray[np.float64]
+        self, axis: int, frees: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(lower, upper) of the soft QP: jerks, slacks >= 0, ``+-G U - s <= limit -+ free``."""
-        mp = self._mp
-        free_v, free_a = free[mp : 2 * mp], free[2 * mp :]
+        """(lower, upper) of the soft QP: jerks, slacks >= 0, ``+-G U - s <= limit -+ free``
+        for the free response ``frees`` (Mp, 12)."""
+        free_v, free_a = frees[:, VELOCITY[axis]], frees[:, ACCELERATION[axis]]
         speed, acc, jerk = self._speed[axis], self._acc[axis], self._jerk[axis]
         upper = np.concatenate(
             (
@@ -524,22 +492,24 @@ class LandingMPC:
 
     def _solve_axes(
         self,
-        frees: NDArray[np.float64],
+        state: NDArray[np.float64],
+        reference: NDArray[np.float64],
         deck: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
         previous_input: NDArray[np.float64],
     ) -> tuple[bool, str]:
-        """Solve each axis group's QP for the reference in ``_reference_axes``: the hard one,
-        and the soft one where the hard is infeasible; the jerks go to the plan. Returns
-        (solved, status), the status naming the failure when not solved."""
+        """Solve each axis group's QP for ``state`` and ``reference`` (its headings unwrapped
+        in ``_headings``): the hard one, and the soft one where the hard is infeasible; the
+        jerks go to ``_plan_inputs``. Returns (solved, status), the status naming the failure
+        when not solved."""
         mc = self._mc
-        residual, linear = self._residual, self._linear
-        np.subtract(frees, self._reference_axes, out=residual)
-        for axes, gradient_t in self._gradients:
-            np.matmul(residual[axes], gradient_t, out=linear[axes])
-        change = np.multiply(self._two_changes, previous_input, out=self._change_term)
-        np.subtract(self._linear_first, change, out=self._linear_first)
-        self._hard_bounds(frees)
-        z_changed = self._landing_terms(frees[_Z_AXIS], deck)
+        landing_weights = self._landing_weights(state, deck)
+        qp_terms(
+            self._d_axis, self._e_axis, state, reference, self._headings, self._state_weights,
+            landing_weights, self._no_deck_vz if deck is None else deck[1], self._changes,
+            previous_input, self._speed, self._acc,
+            self._frees, self._residual, self._linear, self._row_bounds,
+        )  # fmt: skip
+        z_changed = self._update_z_hessian(landing_weights)
         status = OPTIMAL
         for group in self._groups:
             hard, soft, stacked = group.hard, group.soft, group.hessian
@@ -554,7 +524,7 @@ class LandingMPC:
             solution = hard.solve()
             self._qp_time_s += time.perf_counter() - qp_start
             if solution.infeasible:
-                relaxed = self._soft_problem(group, frees, linear)
+                relaxed = self._soft_problem(group, self._frees, self._linear)
                 qp_start = time.perf_counter()
                 soft.update(relaxed.f, relaxed.lower, relaxed.upper, relaxed.H)
                 solution = soft.solve()
@@ -566,60 +536,48 @@ class LandingMPC:
             np.copyto(group.inputs, solution.x.reshape(len(group.axes), -1)[:, :mc])
         return True, status
 
-    def _landing_terms(
+    def _landing_weights(
         self,
-        free: NDArray[np.float64],
+        state: NDArray[np.float64],
         deck: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
-    ) -> bool:
-        """Add J2 (paper eq. 9) to the z-axis QP; True when the z Hessian changed.
+    ) -> NDArray[np.float64]:
+        """J2's weights 2 alpha_L f(h_m) (Mp,) (paper eq. 9-10), with f frozen at the heights h
+        above ``deck``'s z of the previous solution's jerks rolled out from ``state``; the zero
+        weights (J2 off) without a deck or while f is below ``landing_weight_floor`` at every
+        step."""
+        if deck is None:
+            return self._zero_weights
+        rollout(self._d_axis, self._e_axis, state, self._previous_inputs, self._previous_plan)
+        heights = self._previous_plan[:, _Z_POSITION] - deck[0]
+        f = landing_weight(heights, self.config.landing)
+        if f.max() < self.config.landing_weight_floor:
+            return self._zero_weights
+        return 2.0 * self.config.landing.alpha_l * f
 
-        J2 = sum_m alpha_L f(h_m) (vz_deck_m - vz_m)^2 with vz = free_v + G_v U and f frozen at
-        the heights h of the previous solution's inputs rolled out from this state, so
-        H_z = H_z,J1 + 2 G_v' diag(alpha_L f) G_v and
-        f_z += 2 G_v' diag(alpha_L f) (free_v - vz_deck)  [G_v: velocity rows of the prediction].
-        f is taken as 0 (J2 off) while it is below ``landing_weight_floor`` at every step; the
-        Hessian is rebuilt only when 2 alpha_L f differs from the one the backends hold."""
-        w = self._zero_weights
-        if deck is not None:
-            deck_z, deck_vz = deck
-            free_p, free_v = free[: self._mp], free[self._mp : 2 * self._mp]
-            heights = free_p + self._gamma_p @ self._previous_inputs[:, _Z_AXIS] - deck_z
-            f = landing_weight(heights, self.config.landing)
-            if f.max() >= self.config.landing_weight_floor:
-                w = 2.0 * self.config.landing.alpha_l * f
-                weighted = np.multiply(self._gamma_v.T, w, out=self._weighted_gamma_v)
-                self._linear[_Z_AXIS] += weighted @ (free_v - deck_vz)
+    def _update_z_hessian(self, landing_weights: NDArray[np.float64]) -> bool:
+        """Put J2 into the z Hessian, ``H_z = H_z,J1 + 2 G_v' diag(alpha_L f) G_v`` (G_v: the
+        speed rows of the prediction), when its weights differ from the ones the backends
+        hold; True when the z Hessian changed. (J2's linear term
+        ``2 G_v' diag(alpha_L f) (free_v - vz_deck)`` is in ``horizon_kernels.qp_terms``.)"""
+        w = landing_weights
         if w is self._z_weights or (w == self._z_weights).all():
             return False
         self._z_weights = w
         self._z_hessian = (
-            self._hessians[_Z_AXIS] + self._weighted_gamma_v @ self._gamma_v
+            self._hessians[_Z_AXIS]
+            + np.multiply(self._gamma_v.T, w, out=self._weighted_gamma_v) @ self._gamma_v
             if w.any()
             else self._hessians[_Z_AXIS]
         )
         return True
 
-    def _take_reference(self, heading: float, reference: NDArray[np.float64]) -> None:
-        """``reference`` (Mp, 12) into ``_reference_axes`` (per-axis layout), its headings
-        unwrapped to start within pi of the UAV's ``heading`` [rad]."""
-        reference.take(self._to_axes, out=self._reference_axes.reshape(-1), mode="clip")
-        unwrap_headings(heading, self._reference_headings, out=self._reference_headings)
-
-    def _violation(self) -> float:
-        """Largest excess of a predicted speed / acceleration or a jerk of the plan over its
-        bound (negative when all are within; NaN or inf for non-finite entries)."""
-        excess = np.abs(self._plan, out=self._plan_excess)
-        np.subtract(excess, self._plan_limits, out=excess)
-        return float(np.maximum.reduce(excess))
-
-    def _plan_braking(self, state: NDArray[np.float64]) -> None:
+    def _braking_plan(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
         """The fallback plan: the braking line (:func:`~curvitrack.control.mission_references.
         braking_line`, the project's one braking rule) from ``state`` at the horizontal
-        acceleration bound, height and heading held, and zero jerks."""
+        acceleration bound, height and heading held, as its states (Mp, 12); zero jerks."""
         deceleration = float(self._acc[AXES.index("x")])
-        line = braking_line(state, self._tau, deceleration, 0.0, float(state[POSITION[_Z_AXIS]]))
-        line.take(self._to_axes, out=self._plan_states.reshape(-1), mode="clip")
         self._plan_inputs.fill(0.0)
+        return braking_line(state, self._tau, deceleration, 0.0, float(state[_Z_POSITION]))
 
     def _validate(
         self,

@@ -23,6 +23,8 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.control.horizon_kernels import rollout
+
 #: The four independent axes of the model, in state order.
 AXES: tuple[str, ...] = ("x", "y", "z", "heading")
 
@@ -67,14 +69,19 @@ def axis_matrices(dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
 
 @dataclass(frozen=True)
 class TripleIntegratorModel:
-    """The 12-state UAV model ``x[k+1] = D x[k] + E u[k]`` with step ``dt`` [s]."""
+    """The 12-state UAV model ``x[k+1] = D x[k] + E u[k]`` with step ``dt`` [s]; ``d_axis``,
+    ``e_axis`` are one axis' D' (3, 3) and E' (3,)."""
 
     dt: float
     D: NDArray[np.float64] = field(init=False, repr=False)
     E: NDArray[np.float64] = field(init=False, repr=False)
+    d_axis: NDArray[np.float64] = field(init=False, repr=False)
+    e_axis: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         d_axis, e_axis = axis_matrices(self.dt)
+        object.__setattr__(self, "d_axis", d_axis)
+        object.__setattr__(self, "e_axis", e_axis)
         object.__setattr__(self, "D", np.kron(np.eye(N_AXES), d_axis))
         object.__setattr__(self, "E", np.kron(np.eye(N_AXES), e_axis.reshape(AXIS_ORDER, 1)))
 
@@ -93,9 +100,9 @@ class TripleIntegratorModel:
             raise ValueError(
                 f"inputs must have shape (m, {N_INPUTS}) with m >= 1, got {inputs.shape}"
             )
-        current = np.asarray(state, dtype=float).copy()
+        state = np.asarray(state, dtype=float)
+        if state.shape != (N_STATES,):
+            raise ValueError(f"state must have shape ({N_STATES},), got {state.shape}")
         states = np.empty((horizon, N_STATES))
-        for k in range(horizon):
-            current = self.D @ current + self.E @ inputs[min(k, len(inputs) - 1)]
-            states[k] = current
+        rollout(self.d_axis, self.e_axis, state, inputs, states)
         return states
