@@ -175,7 +175,6 @@ class LandingMPC:
         # horizon with one axis' D', E' (control/horizon_kernels.py), not products with these.
         self._gamma = prediction.gamma.transpose(1, 0, 2).reshape(AXIS_ORDER * mp, mc)
         self._gamma_v = np.ascontiguousarray(prediction.gamma[:, 1, :])
-        self._d_axis, self._e_axis = self.model.d_axis, self.model.e_axis
         self._speed, self._acc, self._jerk = cfg.constraints.per_axis()
         self._tau = cfg.dt_p * np.arange(1, mp + 1, dtype=np.float64)  # reference rows ahead [s]
         self._buffers()
@@ -362,7 +361,7 @@ class LandingMPC:
         states = np.empty((self._mp, N_STATES))  # the result's own array
         if solved:
             violation = roll_plan(
-                self._d_axis, self._e_axis, state, self._plan_inputs,
+                self.model.d_axis, self.model.e_axis, state, self._plan_inputs,
                 self._speed, self._acc, self._jerk, states,
             )  # fmt: skip
             if not violation < math.inf:  # NaN: a non-finite jerk or predicted state
@@ -503,8 +502,9 @@ class LandingMPC:
         when not solved."""
         mc = self._mc
         landing_weights = self._landing_weights(state, deck)
+        model = self.model
         qp_terms(
-            self._d_axis, self._e_axis, state, reference, self._headings, self._state_weights,
+            model.d_axis, model.e_axis, state, reference, self._headings, self._state_weights,
             landing_weights, self._no_deck_vz if deck is None else deck[1], self._changes,
             previous_input, self._speed, self._acc,
             self._frees, self._residual, self._linear, self._row_bounds,
@@ -547,8 +547,9 @@ class LandingMPC:
         step."""
         if deck is None:
             return self._zero_weights
-        rollout(self._d_axis, self._e_axis, state, self._previous_inputs, self._previous_plan)
-        heights = self._previous_plan[:, _Z_POSITION] - deck[0]
+        model, plan = self.model, self._previous_plan
+        rollout(model.d_axis, model.e_axis, state, self._previous_inputs, plan)
+        heights = plan[:, _Z_POSITION] - deck[0]
         f = landing_weight(heights, self.config.landing)
         if f.max() < self.config.landing_weight_floor:
             return self._zero_weights
