@@ -11,7 +11,6 @@ new AprilTag pose in the batch and none. ``--json`` prints ``{"tick_median_ms", 
 from __future__ import annotations
 
 import json
-import math
 import time
 from typing import TypedDict
 
@@ -20,17 +19,15 @@ import numpy as np
 from pydantic import Field
 
 from curvitrack.configbase import Config
+from curvitrack.control.warm_up import SyntheticDeck
 
 
 class AutopilotBenchConfig(Config):
     """The synthetic deck and the timing schedule of the autopilot benchmark."""
 
-    deck_speed_m_s: float = Field(3.0, gt=0.0, description="deck speed on the circle [m/s]")
-    turn_radius_m: float = Field(
-        20.0, gt=0.0, description="circle radius [m] (yaw rate 0.15 rad/s at 3 m/s: a turn)"
+    deck: SyntheticDeck = Field(
+        default_factory=SyntheticDeck, description="the deck (the autopilot's warm-up deck)"
     )
-    heave_amplitude_m: float = Field(0.3, ge=0.0, description="deck heave amplitude [m]")
-    heave_period_s: float = Field(5.0, gt=0.0, description="deck heave period [s] (VRX waves)")
     follow_height_m: float = Field(3.1, gt=0.0, description="UAV origin above the deck [m]")
     control_rate_hz: float = Field(20.0, gt=0.0, description="tick rate [Hz]")
     warmup_s: float = Field(
@@ -39,35 +36,6 @@ class AutopilotBenchConfig(Config):
         description="untimed ticks first [s]: longer than the heave predictor's 20 s window, so "
         "its modes are identified and its KF runs in the timed ticks",
     )
-
-
-def _deck(config: AutopilotBenchConfig, t: float) -> tuple[float, ...]:
-    """Deck x, y, z [m], heading [rad], vx, vy [m/s] at ``t`` [s]."""
-    rate = config.deck_speed_m_s / config.turn_radius_m
-    angle = rate * t
-    r, v = config.turn_radius_m, config.deck_speed_m_s
-    z = config.heave_amplitude_m * math.sin(2 * math.pi * t / config.heave_period_s)
-    heading = angle + math.pi / 2
-    return (
-        r * math.cos(angle),
-        r * math.sin(angle),
-        z,
-        heading,
-        -v * math.sin(angle),
-        (v * math.cos(angle)),
-    )
-
-
-def _uav_state(config: AutopilotBenchConfig, t: float):
-    from curvitrack.control.uav_model import N_STATES
-    from curvitrack.control.uav_model import UavState as S
-
-    x, y, z, heading, vx, vy = _deck(config, t)
-    state = np.zeros(N_STATES)
-    state[[S.X, S.Y, S.Z, S.HEADING, S.VX, S.VY]] = (
-        x, y, z + config.follow_height_m, heading, vx, vy,
-    )  # fmt: skip
-    return state
 
 
 class TickStats(TypedDict):
@@ -90,7 +58,6 @@ class AutopilotBenchResult(TickStats):
 def run(config: AutopilotBenchConfig, ticks: int) -> AutopilotBenchResult:
     """Time ``ticks`` ticks after the warm-up; medians and 99th percentiles [ms]."""
     from curvitrack.control.autopilot import Autopilot
-    from curvitrack.prediction.measurements import PoseMeasurement
     from curvitrack.sim.chase_config import ChaseConfig
 
     autopilot = Autopilot(ChaseConfig().autopilot_config("curvitrack"))
@@ -101,11 +68,8 @@ def run(config: AutopilotBenchConfig, ticks: int) -> AutopilotBenchResult:
     for k in range(warmup + ticks):
         t = k * period
         detected = k < warmup or k % 2 == 0
-        batch = []
-        if detected:
-            x, y, z, heading, _, _ = _deck(config, t)
-            batch.append(PoseMeasurement(t, x, y, z, heading, t_received=t))
-        state = _uav_state(config, t)
+        batch = config.deck.measurements(t, ("apriltag",)) if detected else []
+        state = config.deck.uav_state(t, config.follow_height_m)
         start = time.perf_counter()
         command = autopilot.tick(t, state, batch)
         elapsed = time.perf_counter() - start
@@ -148,3 +112,63 @@ def autopilot(ticks: int, as_json: bool) -> None:
         f"detection {w['tick_median_ms']:.2f} / {w['tick_p99_ms']:.2f} ms, without "
         f"{wo['tick_median_ms']:.2f} / {wo['tick_p99_ms']:.2f} ms (median / p99)"
     )
+
+
+class FirstTicksResult(TypedDict):
+    """``bench first-ticks``' result: the warm-up's time and the flight's slowest ticks."""
+
+    warm_up_s: float | None
+    slowest_ticks: list[tuple[float, float, str]]  # (wall [ms], tick time [s], mode)
+
+
+def first_ticks(
+    config: AutopilotBenchConfig, warm_up: bool, duration_s: float, landing_s: float
+) -> FirstTicksResult:
+    """A fresh autopilot's first flight on the benchmark's deck (a detection at every tick, a
+    landing requested at ``landing_s``), after :meth:`Autopilot.warm_up` or without it: the
+    warm-up's wall time [s] and the five slowest ticks."""
+    from curvitrack.control.autopilot import Autopilot
+    from curvitrack.sim.chase_config import ChaseConfig
+
+    autopilot = Autopilot(ChaseConfig().autopilot_config("curvitrack"))
+    warm_up_s = None
+    if warm_up:
+        start = time.perf_counter()
+        autopilot.warm_up()
+        warm_up_s = time.perf_counter() - start
+    period = 1.0 / config.control_rate_hz
+    ticks = []
+    for k in range(round(duration_s / period)):
+        t = k * period
+        if k == round(landing_s / period):
+            autopilot.request_landing()
+        batch = config.deck.measurements(t, ("apriltag",))
+        state = config.deck.uav_state(t, config.follow_height_m)
+        start = time.perf_counter()
+        command = autopilot.tick(t, state, batch)
+        ticks.append((1e3 * (time.perf_counter() - start), t, command.mode.value))
+    return {"warm_up_s": warm_up_s, "slowest_ticks": sorted(ticks, reverse=True)[:5]}
+
+
+@click.command("first-ticks")
+@click.option(
+    "--warm-up/--no-warm-up", default=True, show_default=True, help="Autopilot.warm_up() first."
+)
+@click.option("--duration", type=float, default=40.0, show_default=True, help="Flight [s].")
+@click.option("--landing", type=float, default=22.0, show_default=True, help="Landing request [s].")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+def first_ticks_command(warm_up: bool, duration: float, landing: float, as_json: bool) -> None:
+    """The slowest ticks of a fresh autopilot's first flight, with or without its warm-up (run
+    it with NUMBA_CACHE_DIR set to an empty folder for a machine's first start)."""
+    from curvitrack.configbase import require_finite
+
+    require_finite("--duration", duration, positive=True)
+    require_finite("--landing", landing, non_negative=True)
+    result = first_ticks(AutopilotBenchConfig(), warm_up, duration, landing)
+    if as_json:
+        click.echo(json.dumps(result, indent=2))
+        return
+    if result["warm_up_s"] is not None:
+        click.echo(f"warm_up: {result['warm_up_s']:.2f} s")
+    slowest = ", ".join(f"{ms:.1f} ms at {t:.2f} s ({m})" for ms, t, m in result["slowest_ticks"])
+    click.echo(f"slowest ticks: {slowest}")

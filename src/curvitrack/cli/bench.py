@@ -13,6 +13,7 @@ BENCHMARKS: dict[str, str] = {
     "predictor": "curvitrack.benchmarks.predictor:predictor",
     "mpc": "curvitrack.benchmarks.mpc:mpc",
     "autopilot": "curvitrack.benchmarks.autopilot:autopilot",
+    "first-ticks": "curvitrack.benchmarks.autopilot:first_ticks_command",
     "ros": "curvitrack.benchmarks.ros:ros",
     "chase": "curvitrack.benchmarks.chase:sim",
     "sim": "curvitrack.benchmarks.chase:sim",

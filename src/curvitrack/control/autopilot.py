@@ -49,6 +49,7 @@ from curvitrack.control.mission import (
 )
 from curvitrack.control.mpc import LandingMPC
 from curvitrack.control.uav_model import N_STATES
+from curvitrack.control.warm_up import WarmUpConfig, fly_synthetic_deck
 from curvitrack.errors import InputError
 from curvitrack.prediction.base import SENSOR_TYPES, Predictor
 from curvitrack.prediction.heave import HeavePrediction, HeavePredictor
@@ -137,6 +138,17 @@ class Autopilot:
         self._t: float | None = None
         self._seen_at: float | None = None
         self._range: RangefinderMeasurement | None = None
+
+    def warm_up(self, config: WarmUpConfig | None = None) -> None:
+        """Load (the first time on a machine: compile) the compiled kernels of :meth:`tick`
+        before the flight, by flying a twin of this autopilot (same configuration) through a
+        synthetic follow-and-land (:func:`~curvitrack.control.warm_up.fly_synthetic_deck`), and
+        the MPC's fallback (:meth:`LandingMPC.warm_up`). This autopilot's state is not touched.
+        Call it before the first tick: otherwise the first detection, the heave predictor's
+        first fit and the first landing each stall their tick (docs/mission.md)."""
+        twin = Autopilot(self.config)
+        fly_synthetic_deck(twin, config if config is not None else WarmUpConfig())
+        twin.mpc.warm_up()
 
     # ----------------------------------------------------------------- requests
     def request_landing(self) -> None:

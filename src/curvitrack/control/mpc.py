@@ -329,6 +329,15 @@ class LandingMPC:
         a fallback); :meth:`set_previous_solution` of another instance poses the same problem."""
         return self._previous_inputs.copy()
 
+    def warm_up(self) -> None:
+        """Load (the first time on a machine: compile) the compiled kernels of :meth:`solve`'s
+        fallback, which a flight reaches only at its first solver failure: the braking plan and
+        its violation, on this MPC's buffers (they hold no state between solves). The solve
+        itself is loaded by the first solve, or by :meth:`Autopilot.warm_up
+        <curvitrack.control.autopilot.Autopilot.warm_up>`'s synthetic flight."""
+        states = self._braking_plan(np.zeros(N_STATES))
+        plan_violation(states, self._plan_inputs, self._speed, self._acc, self._jerk)
+
     # ----------------------------------------------------------------------------------------
     def solve(
         self,

@@ -105,6 +105,11 @@ class AutopilotNode:
         self.rospy, self._trigger_response = rospy, TriggerResponse
         self._msgs = {"twist": TwistStamped, "path": PathMsg, "pose": PoseStamped}
         self.autopilot = Autopilot(config)
+        rospy.loginfo(
+            "curvitrack-ros: loading the compiled kernels before the first tick (the first start "
+            "on a machine compiles them: ~20 s)"
+        )
+        self.autopilot.warm_up()
         self.period_ns = round(NSEC_PER_SEC / rate)
         self.slots = TickSlots(self.period_ns, tick_on_pose)
         self.frame_id, self.odom_timeout_ns = frame_id, round(odom_timeout * NSEC_PER_SEC)

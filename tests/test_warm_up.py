@@ -1,0 +1,96 @@
+"""Autopilot.warm_up: a twin's synthetic follow-and-land loads every kernel a flight uses, and
+leaves the autopilot itself as it was."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+
+from curvitrack.control.autopilot import Autopilot
+from curvitrack.control.mission import LandingPhase, Mode
+from curvitrack.control.warm_up import SyntheticDeck, WarmUpConfig, fly_synthetic_deck
+from curvitrack.sim.chase_config import ChaseConfig
+
+#: in a fresh process: warm up, then fly another deck (with a landing) and an MPC that fails;
+#: prints the compiled signatures of every kernel before and after the flight
+_FLIGHT_AFTER_WARM_UP = """
+import importlib, json, pkgutil
+import numba, numpy as np
+import curvitrack
+from curvitrack.control.autopilot import Autopilot
+from curvitrack.control.mpc import LandingMPC
+from curvitrack.control.warm_up import SyntheticDeck
+from curvitrack.sim.chase_config import ChaseConfig
+
+def signatures():
+    found = {}
+    for info in pkgutil.walk_packages(curvitrack.__path__, "curvitrack."):
+        if info.name.startswith("curvitrack.ros."):
+            continue
+        for name, value in vars(importlib.import_module(info.name)).items():
+            if isinstance(value, numba.core.registry.CPUDispatcher):
+                found[f"{info.name}.{name}"] = sorted(map(str, value.signatures))
+    return found
+
+config = ChaseConfig().autopilot_config("curvitrack")
+autopilot = Autopilot(config)
+autopilot.warm_up()
+before = signatures()
+deck = SyntheticDeck(speed_m_s=4.0, turn_radius_m=35.0, heave_amplitude_m=0.2)
+for k in range(700):
+    t = 0.05 * k
+    if k == 460:
+        autopilot.request_landing()
+    autopilot.tick(t, deck.uav_state(t, 2.8), deck.measurements(t, ("apriltag",)) if k % 3 else [])
+failing = LandingMPC(config.mpc.model_copy(update={"qpmad_iter_limit": 1}))
+status = failing.solve(np.zeros(12) + 0.5, np.ones((100, 12))).status
+print(json.dumps({"before": before, "after": signatures(), "status": status}))
+"""
+
+
+def _config():
+    return ChaseConfig().autopilot_config("curvitrack")
+
+
+def test_the_synthetic_flight_follows_lands_and_ends_at_the_touchdown():
+    autopilot = Autopilot(_config())
+    commands = fly_synthetic_deck(autopilot, WarmUpConfig())
+    assert commands[-1].mode is Mode.TOUCHDOWN
+    assert {c.phase for c in commands} >= {LandingPhase.DESCENT, LandingPhase.FINAL}
+    assert autopilot.heave is not None and len(autopilot.heave.frequencies) >= 1
+    assert not autopilot.failures
+    assert all(c.mpc_status == "optimal" for c in commands)
+    assert all(np.isfinite(c.velocity).all() and math.isfinite(c.heading_rate) for c in commands)
+
+
+def test_warm_up_leaves_the_autopilot_as_it_was():
+    warmed, fresh = Autopilot(_config()), Autopilot(_config())
+    warmed.warm_up()
+    deck = SyntheticDeck()
+    for k in range(200):
+        t = 0.05 * k
+        batch = deck.measurements(t, ("apriltag",))
+        a = warmed.tick(t, deck.uav_state(t, 3.1), batch)
+        b = fresh.tick(t, deck.uav_state(t, 3.1), batch)
+        np.testing.assert_array_equal(a.velocity, b.velocity)
+        assert (a.heading_rate, a.mode, a.phase) == (b.heading_rate, b.mode, b.phase)
+    assert warmed.mission.events == fresh.mission.events
+
+
+def test_after_the_warm_up_a_flight_and_an_mpc_failure_compile_nothing_new():
+    done = subprocess.run(
+        [sys.executable, "-c", _FLIGHT_AFTER_WARM_UP], capture_output=True, text=True, check=True
+    )
+    result = json.loads(done.stdout)
+    assert result["status"].startswith("fallback")  # the failure path ran
+    assert sum(map(bool, result["before"].values())) >= 10  # kernels were loaded
+    new = {
+        name: sorted(set(after) - set(result["before"].get(name, [])))
+        for name, after in result["after"].items()
+        if not name.startswith("curvitrack.sim.")  # the simulator's: not in a vehicle's flight
+    }
+    assert not {name: added for name, added in new.items() if added}
