@@ -94,3 +94,14 @@ def test_after_the_warm_up_a_flight_and_an_mpc_failure_compile_nothing_new():
         if not name.startswith("curvitrack.sim.")  # the simulator's: not in a vehicle's flight
     }
     assert not {name: added for name, added in new.items() if added}
+
+
+def test_bench_first_ticks_reports_the_warm_up_and_the_five_slowest_ticks():
+    from curvitrack.benchmarks.autopilot import AutopilotBenchConfig, first_ticks
+
+    result = first_ticks(AutopilotBenchConfig(), warm_up=True, duration_s=2.0, landing_s=1.0)
+    assert result["warm_up_s"] is not None and result["warm_up_s"] > 0.0
+    walls = [wall for wall, _, _ in result["slowest_ticks"]]
+    assert len(walls) == 5 and walls == sorted(walls, reverse=True)
+    assert all(0.0 <= t < 2.0 for _, t, _ in result["slowest_ticks"])
+    assert first_ticks(AutopilotBenchConfig(), False, 1.0, 0.5)["warm_up_s"] is None

@@ -10,6 +10,7 @@ new AprilTag pose in the batch and none. ``--json`` prints ``{"tick_median_ms", 
 
 from __future__ import annotations
 
+import heapq
 import json
 import time
 from typing import TypedDict
@@ -137,7 +138,7 @@ def first_ticks(
         autopilot.warm_up()
         warm_up_s = time.perf_counter() - start
     period = 1.0 / config.control_rate_hz
-    ticks = []
+    slowest: list[tuple[float, float, str]] = []  # a min-heap of the five slowest ticks
     for k in range(round(duration_s / period)):
         t = k * period
         if k == round(landing_s / period):
@@ -146,8 +147,9 @@ def first_ticks(
         state = config.deck.uav_state(t, config.follow_height_m)
         start = time.perf_counter()
         command = autopilot.tick(t, state, batch)
-        ticks.append((1e3 * (time.perf_counter() - start), t, command.mode.value))
-    return {"warm_up_s": warm_up_s, "slowest_ticks": sorted(ticks, reverse=True)[:5]}
+        tick = (1e3 * (time.perf_counter() - start), t, command.mode.value)
+        (heapq.heappush if len(slowest) < 5 else heapq.heappushpop)(slowest, tick)
+    return {"warm_up_s": warm_up_s, "slowest_ticks": sorted(slowest, reverse=True)}
 
 
 @click.command("first-ticks")
