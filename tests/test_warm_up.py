@@ -9,8 +9,10 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from curvitrack.control.autopilot import Autopilot
+from curvitrack.control.autopilot_config import AutopilotConfig
 from curvitrack.control.mission import LandingPhase, Mode
 from curvitrack.control.warm_up import SyntheticDeck, WarmUpConfig, fly_synthetic_deck
 from curvitrack.sim.chase_config import ChaseConfig
@@ -22,6 +24,7 @@ import importlib, json, pkgutil
 import numba, numpy as np
 import curvitrack
 from curvitrack.control.autopilot import Autopilot
+from curvitrack.control.autopilot_config import AutopilotConfig
 from curvitrack.control.mpc import LandingMPC
 from curvitrack.control.warm_up import SyntheticDeck
 from curvitrack.sim.chase_config import ChaseConfig
@@ -65,6 +68,19 @@ def test_the_synthetic_flight_follows_lands_and_ends_at_the_touchdown():
     assert not autopilot.failures
     assert all(c.mpc_status == "optimal" for c in commands)
     assert all(np.isfinite(c.velocity).all() and math.isfinite(c.heading_rate) for c in commands)
+
+
+@pytest.mark.parametrize(
+    "method, sensors",
+    [("lkf12", ("apriltag", "gnss", "imu")), ("ukf3d", ("apriltag", "uvdar")),
+     ("curvitrack", ("apriltag", "uvdar"))],
+)  # fmt: skip
+def test_the_synthetic_flight_feeds_every_configured_sensor(method, sensors):
+    values = ChaseConfig().autopilot_config(method).model_dump() | {"sensors": sensors}
+    autopilot = Autopilot(AutopilotConfig.model_validate(values))
+    commands = fly_synthetic_deck(autopilot, WarmUpConfig())
+    assert commands[-1].mode is Mode.TOUCHDOWN and not autopilot.failures
+    assert autopilot.predictor.accepted == len(sensors) * len(commands)
 
 
 def test_warm_up_leaves_the_autopilot_as_it_was():

@@ -30,6 +30,8 @@ from pydantic import Field
 from curvitrack.configbase import Config
 from curvitrack.control.mission import Mode
 from curvitrack.control.uav_model import N_STATES, UavState
+from curvitrack.errors import InputError
+from curvitrack.prediction.base import SENSOR_TYPES
 from curvitrack.prediction.measurements import (
     ImuMeasurement,
     Measurement,
@@ -71,16 +73,22 @@ class SyntheticDeck(Config):
         return state
 
     def measurements(self, t: float, sensors: tuple[str, ...]) -> list[Measurement]:
-        """What each deck sensor of ``sensors`` reports at ``t`` [s]: the true pose, at once."""
+        """What each deck sensor of ``sensors`` (names of ``prediction.base.SENSOR_TYPES``)
+        reports at ``t`` [s]: the true pose, arriving at once."""
         x, y, z, heading, _, _ = self.pose(t)
-        rate = self.speed_m_s / self.turn_radius_m
-        made: dict[str, Measurement] = {
-            "apriltag": PoseMeasurement(t, x, y, z, heading, "apriltag", t),
-            "uvdar": PoseMeasurement(t, x, y, z, heading, "uvdar", t),
-            "gnss": PositionMeasurement(t, x, y, z, "gnss", t),
-            "imu": ImuMeasurement(t, 0.0, 0.0, heading, 0.0, 0.0, rate, "imu", t),
-        }
-        return [made[name] for name in sensors]
+        made: list[Measurement] = []
+        for name in sensors:
+            kind = SENSOR_TYPES[name]
+            if kind is PoseMeasurement:
+                made.append(PoseMeasurement(t, x, y, z, heading, name, t))
+            elif kind is PositionMeasurement:
+                made.append(PositionMeasurement(t, x, y, z, name, t))
+            elif kind is ImuMeasurement:
+                rate = self.speed_m_s / self.turn_radius_m
+                made.append(ImuMeasurement(t, 0.0, 0.0, heading, 0.0, 0.0, rate, name, t))
+            else:
+                raise InputError(f"the synthetic deck has no {kind.__name__} for sensor {name!r}")
+        return made
 
 
 class WarmUpConfig(Config):
