@@ -12,6 +12,7 @@ import sys
 
 import numba
 import numpy as np
+import pytest
 
 import curvitrack
 
@@ -36,6 +37,9 @@ def _dispatchers(module: object) -> dict[str, numba.core.registry.CPUDispatcher]
     }
 
 
+@pytest.mark.skipif(
+    bool(numba.config.DISABLE_JIT), reason="NUMBA_DISABLE_JIT=1: no compiled function to inspect"
+)
 def test_compiled_functions_call_compiled_functions_of_their_own_module_only():
     # numba checks a cached function against its own source file only: a kernel calling a
     # kernel of another module would keep running that module's old code after an edit.

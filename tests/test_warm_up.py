@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -98,9 +99,11 @@ def test_warm_up_leaves_the_autopilot_as_it_was():
 
 
 def test_after_the_warm_up_a_flight_and_an_mpc_failure_compile_nothing_new():
+    env = os.environ | {"NUMBA_DISABLE_JIT": "0"}  # compiled, also under a debugging run
     done = subprocess.run(
-        [sys.executable, "-c", _FLIGHT_AFTER_WARM_UP], capture_output=True, text=True, check=True
-    )
+        [sys.executable, "-c", _FLIGHT_AFTER_WARM_UP],
+        env=env, capture_output=True, text=True, check=True,
+    )  # fmt: skip
     result = json.loads(done.stdout)
     assert result["status"].startswith("fallback")  # the failure path ran
     assert sum(map(bool, result["before"].values())) >= 10  # kernels were loaded
