@@ -60,12 +60,17 @@ def _config():
     return ChaseConfig().autopilot_config("curvitrack")
 
 
-def test_the_synthetic_flight_follows_lands_and_ends_at_the_touchdown():
-    autopilot = Autopilot(_config())
+@pytest.mark.parametrize("heave_window_s", [20.0, 32.0])
+def test_the_synthetic_flight_follows_lands_and_ends_at_the_touchdown(heave_window_s):
+    values = _config().model_dump()
+    values["heave"]["window_s"] = heave_window_s
+    autopilot = Autopilot(AutopilotConfig.model_validate(values))
     commands = fly_synthetic_deck(autopilot, WarmUpConfig())
     assert commands[-1].mode is Mode.TOUCHDOWN
     assert {c.phase for c in commands} >= {LandingPhase.DESCENT, LandingPhase.FINAL}
     assert autopilot.heave is not None and len(autopilot.heave.frequencies) >= 1
+    started = next(e.t for c in commands for e in c.events if e.kind == "landing_started")
+    assert started >= heave_window_s  # the heave fit ran before the landing
     assert not autopilot.failures
     assert all(c.mpc_status == "optimal" for c in commands)
     assert all(np.isfinite(c.velocity).all() and math.isfinite(c.heading_rate) for c in commands)

@@ -27,7 +27,8 @@ class AutopilotBenchConfig(Config):
     """The synthetic deck and the timing schedule of the autopilot benchmark."""
 
     deck: SyntheticDeck = Field(
-        default_factory=SyntheticDeck, description="the deck (the autopilot's warm-up deck)"
+        default_factory=SyntheticDeck,
+        description="the deck (control/warm_up.py; the warm-up flies it on a wider circle)",
     )
     follow_height_m: float = Field(3.1, gt=0.0, description="UAV origin above the deck [m]")
     control_rate_hz: float = Field(20.0, gt=0.0, description="tick rate [Hz]")

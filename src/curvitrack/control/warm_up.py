@@ -101,31 +101,35 @@ class WarmUpConfig(Config):
         "extrapolation misses the deck by ~0.5 m and the gate stays shut)",
     )
     control_rate_hz: float = Field(20.0, gt=0.0, description="tick rate [Hz]")
-    landing_request_s: float = Field(
-        22.0,
+    landing_margin_s: float = Field(
+        2.0,
         ge=0.0,
-        description="when the landing is requested [s]: after the heave predictor's 20 s window, "
-        "so that its fit and filter run before the landing",
+        description="the landing is requested this long [s] after the heave predictor's window "
+        "(``heave.window_s`` of the autopilot's config; 0 with the heave predictor off), so "
+        "that its fit and filter run before the landing",
     )
-    duration_s: float = Field(
-        40.0, gt=0.0, description="longest flight [s]; it ends at the mission's touchdown"
+    landing_time_limit_s: float = Field(
+        20.0, gt=0.0, description="longest flight after the landing request [s]"
     )
 
 
 def fly_synthetic_deck(autopilot: Autopilot, config: WarmUpConfig) -> list[Command]:
-    """Follow ``config.deck`` from the mission's follow height, land on it on request and stop at
-    the touchdown (or after ``duration_s``); returns the commands. The UAV tracks the MPC's plan
-    perfectly (module docstring); while the autopilot brakes, it holds its state."""
+    """Follow ``config.deck`` from the mission's follow height, land on it on request (after the
+    heave predictor's window) and stop at the touchdown (or ``landing_time_limit_s`` after the
+    request); returns the commands. The UAV tracks the MPC's plan perfectly (module docstring);
+    while the autopilot brakes, it holds its state."""
+    c = autopilot.config
     period = 1.0 / config.control_rate_hz
-    mpc = autopilot.config.mpc
-    ahead = max(1, min(round(period / mpc.dt_p), mpc.prediction_horizon)) - 1
-    state = config.deck.uav_state(0.0, autopilot.config.mission.follow_height)
+    ahead = max(1, min(round(period / c.mpc.dt_p), c.mpc.prediction_horizon)) - 1
+    window = c.heave.window_s if c.heave_predictor else 0.0
+    landing_request = window + config.landing_margin_s
+    state = config.deck.uav_state(0.0, c.mission.follow_height)
     commands = []
-    for k in range(math.ceil(config.duration_s / period)):
+    for k in range(math.ceil((landing_request + config.landing_time_limit_s) / period)):
         t = k * period
-        if k == round(config.landing_request_s / period):
+        if k == round(landing_request / period):
             autopilot.request_landing()
-        command = autopilot.tick(t, state, config.deck.measurements(t, autopilot.config.sensors))
+        command = autopilot.tick(t, state, config.deck.measurements(t, c.sensors))
         commands.append(command)
         if command.mode is Mode.TOUCHDOWN:
             break
