@@ -91,8 +91,8 @@ def test_the_noise_models_frames_are_recorded_as_the_autopilot_got_them():
     assert 0.02 < np.median(error) < 1.0
     columns = frames.columns()
     assert {len(values) for values in columns.values()} == {len(frames)}
-    np.testing.assert_allclose(frames.arrival[frames.detected],
-                               frames.t[frames.detected] + config.apriltag.latency)  # fmt: skip
+    latency = config.sensor_suite.apriltag.latency
+    np.testing.assert_allclose(frames.arrival[frames.detected], frames.t[frames.detected] + latency)
 
 
 def test_an_unknown_camera_is_an_error_naming_the_field():

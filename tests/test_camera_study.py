@@ -114,4 +114,4 @@ def test_a_tiny_study_flies_both_modes_refits_and_writes_its_report(tmp_path):
     for name in ("camera.md", "camera.json", "refit.toml", "error_vs_range.png",
                  "example_frame.png"):  # fmt: skip
         assert (out / name).stat().st_size > 0, name
-    assert "[apriltag]" in (out / "refit.toml").read_text()
+    assert "[sensor_suite.apriltag]" in (out / "refit.toml").read_text()

@@ -103,7 +103,9 @@ def test_the_suite_delivers_camera_poses_after_their_latency_and_the_rangefinder
     )
     for t, m in arrived:
         assert arrival_time(m) <= t + 1e-9 and arrival_time(m) > t - config.vessel_sim.dt
-    assert all(p.t_received == pytest.approx(p.t + config.apriltag.latency) for p in poses)
+    assert all(
+        p.t_received == pytest.approx(p.t + config.sensor_suite.apriltag.latency) for p in poses
+    )
     assert len(ranges) == 20  # one per 20 Hz control tick
     heights = np.array([r.height for r in ranges])
     np.testing.assert_allclose(heights, config.mission.follow_height, atol=0.15)
@@ -162,7 +164,7 @@ def test_the_chase_config_builds_the_autopilots_config():
     autopilot = config.autopilot_config("lkf12")
     assert autopilot.predictor == "lkf12" and not autopilot.heave_predictor
     assert autopilot.mpc == config.mpc and autopilot.mission == config.mission
-    assert autopilot.vehicle.camera_range == config.apriltag.camera.max_range
+    assert autopilot.vehicle.camera_range == config.sensor_suite.apriltag.camera.max_range
     with pytest.raises(InputError, match="valid predictors"):
         config.autopilot_config("kalman")
 

@@ -117,6 +117,20 @@ def test_landing_requests_are_seeded_equal_across_methods_and_inside_the_window(
     assert four.chase_config(7.0, "curvitrack").sensors == ("apriltag",)
 
 
+def test_the_study_holds_one_chase_template_that_every_attempt_derives_from():
+    config = build_config(ChaseStudyConfig, {"chase": {"speed": 4.0, "vessel": "fast"}})
+    attempt = config.chase_config(20.0, "curvitrack")
+    assert (attempt.speed, attempt.uav_start, attempt.scenario) == (4.0, "following", "triangle")
+    faster = config.with_chase(speed=4.5)
+    assert faster.chase.speed == 4.5 and faster.attempts == config.attempts
+    assert faster.chase.model_dump() == {**config.chase.model_dump(), "speed": 4.5}
+    with pytest.raises(InputError, match="speed"):
+        config.with_chase(speed=-1.0)
+    # a study TOML of the flat layout names the table the field belongs in
+    with pytest.raises(InputError, match=r"speed, sea_state: a setting of the closed loop.*chase"):
+        build_config(ChaseStudyConfig, {"speed": 4.0, "sea_state": "calm"})
+
+
 def test_bad_study_input_is_an_error_naming_the_field():
     with pytest.raises(InputError, match="landing_window"):
         build_config(ChaseStudyConfig, {"landing_window": (20.0, 10.0)})
@@ -221,7 +235,7 @@ def test_speed_sweep_writes_one_study_per_speed_and_the_summary(tmp_path, capsys
     assert printed["speeds"] == [3.0, 3.5]
     for speed in ("3", "3.5"):
         per_speed = json.loads((out / f"chase-{speed}ms" / "results.json").read_text())
-        assert per_speed["config"]["speed"] == float(speed)
+        assert per_speed["config"]["chase"]["speed"] == float(speed)
         assert printed[speed]["curvitrack"] == {k: per_speed["curvitrack"][k] for k in
                                                 printed[speed]["curvitrack"]}  # fmt: skip
     assert (out / "speeds.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -395,7 +395,7 @@ def test_the_safety_campaign_reports_rates_bounds_and_distributions(reference, t
     assert main([*args, "--no-progress", "--out", str(out)]) == 0
     report = json.loads((out / "safety.json").read_text())
     curvitrack = report["curvitrack"]
-    assert curvitrack["attempts"] == 1 and report["config"]["speed"] == 4.0
+    assert curvitrack["attempts"] == 1 and report["config"]["chase"]["speed"] == 4.0
     for outcome in ("crashed", "missed", "aborted"):
         rate = curvitrack[f"{outcome}_rate"]
         assert rate["upper_bound"] == clopper_pearson_upper(rate["events"], 1)

@@ -122,7 +122,7 @@ def test_the_safety_report_lists_what_crashed_with_the_replay_command(tmp_path):
     config = SafetyConfig(
         attempts=1, methods=("curvitrack",), landing_window=(16.0, 16.0), landing_budget=4.0
     )
-    result = run_safety(config, tmp_path / "campaign", workers=1, progress=False)
+    result = run_safety(config, out=tmp_path / "campaign", workers=1, progress=False)
     assert "No attempt crashed or missed the deck." in safety_markdown(result, tmp_path)
     (record,) = result.study.records["curvitrack"]
     crashed = dataclasses.replace(record, outcome="crashed", contact_offset=2.5)

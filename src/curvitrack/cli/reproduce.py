@@ -92,39 +92,29 @@ def reproduce(
 
 def _run_all(out: Path, size: dict, chase_values: dict, engine, **options) -> Path:
     """Every study of :mod:`curvitrack.studies.reproduction` on ``engine``, then the report."""
-    from curvitrack.studies import reproduction as plan
     from curvitrack.studies.ladder import ladder_table_markdown, write_ladder_figure
     from curvitrack.studies.prediction_study import table_markdown
     from curvitrack.studies.report import LadderSection, RealWorldSection, write_report
+    from curvitrack.studies.reproduction import Reproduction
 
     restart, progress, command = options["restart"], options["progress"], options["command"]
     timings: dict[str, float] = {}
+    plan = Reproduction(out, engine, restart, progress, click.echo)
+    seed = {"seed": chase_values["seed"]}
     with _timed(timings, "prediction (3 rungs)"):
-        ladder = plan.run_prediction_ladder(
-            size["prediction"], out, engine, restart=restart, say=click.echo
-        )
+        ladder = plan.prediction_ladder(size["prediction"])
     ideal = ladder["ideal"]
     results = {rung: run.result for rung, run in ladder.items()}
     figure = write_ladder_figure(out / "prediction-ladder.png", results)
     with _timed(timings, "generalization"):
-        lovo = _generalization(size, out, engine, restart)
+        lovo = plan.generalization(size["generalization"])
     with _timed(timings, "chase (ideal, vrx)"):
-        sweeps = plan.run_chase_rungs(
-            chase_values, out, engine, restart=restart, progress=progress, say=click.echo
-        )
+        sweeps = plan.chase_rungs(chase_values)
     with _timed(timings, "real-world scenarios"):
-        predictions = plan.run_real_world_prediction(
-            size["prediction"], out, engine, restart=restart, say=click.echo
-        )
-        chases = plan.run_real_world_chases(
-            {**size["real_world_chase"], "seed": chase_values["seed"]}, out, engine,
-            restart=restart, progress=progress, say=click.echo,
-        )  # fmt: skip
+        predictions = plan.real_world_prediction(size["prediction"])
+        chases = plan.real_world_chases({**size["real_world_chase"], **seed})
     with _timed(timings, "vehicle interfaces"):
-        vehicles = plan.run_vehicles(
-            {**size["vehicles"], "seed": chase_values["seed"]}, out, engine,
-            restart=restart, progress=progress, say=click.echo,
-        )  # fmt: skip
+        vehicles = plan.vehicles({**size["vehicles"], **seed})
     header = ideal.files["table.md"].read_text().split("|", 1)[0]
     points, sweep_figure = sweeps["ideal"]
     return write_report(
@@ -148,25 +138,6 @@ def _run_all(out: Path, size: dict, chase_values: dict, engine, **options) -> Pa
         command=command,
         timings=timings,
     )
-
-
-def _generalization(size: dict, out: Path, engine, restart: bool):
-    from curvitrack.configbase import build_config
-    from curvitrack.studies.generalization import (
-        GeneralizationSettings,
-        run_generalization_study,
-        write_outputs,
-    )
-
-    settings = build_config(GeneralizationSettings, size["generalization"], "reproduce sizes")
-    click.echo(
-        f"generalization study: each vessel left out, {settings.cases_per_vessel} cases of "
-        f"{settings.duration:g} s per vessel, budget {settings.budget} ..."
-    )
-    result = run_generalization_study(
-        settings, engine=engine, out=out / "generalization", restart=restart
-    )
-    return result, write_outputs(out / "generalization", result)
 
 
 @contextmanager

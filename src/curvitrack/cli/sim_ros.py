@@ -9,6 +9,7 @@ import click
 
 from curvitrack.cli.camera_options import camera_option, camera_values, check_camera
 from curvitrack.cli.conditions_option import conditions_option
+from curvitrack.cli.study_options import given_options, on_command_line
 from curvitrack.cli.vehicle_options import check_vehicle_values, vehicle_options, vehicle_values
 
 
@@ -57,10 +58,10 @@ def sim_ros(
     study = load_config(ChaseStudyConfig, config_path) if config_path else ChaseStudyConfig()
     overrides = {"sea_state": sea_state, "speed": speed}
     values = study.model_dump()
-    source = click.get_current_context().get_parameter_source("conditions_name")
-    if source is not click.core.ParameterSource.DEFAULT:  # a rung given: its waves and pushes
+    if on_command_line(click.get_current_context(), "conditions_name"):
+        # a rung given: its waves and pushes
         values = merge_values(values, chase_values(conditions(conditions_name)))
-    values |= {k: v for k, v in overrides.items() if v is not None}
+    values = merge_values(values, {"chase": given_options(overrides)})
     vehicle = vehicle_values(vehicle_interface, vehicle_tau, odometry_noise)
     values = merge_values(values, {"chase": vehicle} if vehicle else {})
     values = merge_values(values, {"chase": camera_values(camera)})

@@ -3,19 +3,15 @@ detector, and the model refitted to them (:mod:`curvitrack.studies.camera_study`
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from curvitrack.cli.study_options import (
-    comma_names,
-    comma_numbers,
-    config_file_option,
-    echo_written,
-    engine_options,
-    study_config,
-)
+from curvitrack.cli import study_options as options
+
+if TYPE_CHECKING:
+    from curvitrack.studies.session import StudyOptions
 
 
 @click.command()
@@ -24,7 +20,7 @@ from curvitrack.cli.study_options import (
     help="Folder for camera.md, camera.json, refit.toml, the figures and the study store.",
 )  # fmt: skip
 @click.option(
-    "--speeds", callback=comma_numbers, default=None,
+    "--speeds", callback=options.comma_numbers, default=None,
     help="Comma-separated deck speeds [m/s] [default: 3,4].",
 )  # fmt: skip
 @click.option(
@@ -32,16 +28,11 @@ from curvitrack.cli.study_options import (
     help="Chase attempts per method, speed and camera mode [10].",
 )  # fmt: skip
 @click.option(
-    "--methods", callback=comma_names, default=None,
+    "--methods", callback=options.comma_names, default=None,
     help="Comma-separated predictors of the chase attempts [default: curvitrack,lkf12].",
 )  # fmt: skip
 @click.option("--flights", type=int, default=None, help="Range flights per height and speed [2].")
-@click.option("--seed", type=int, default=None, help="Base seed (attempt i: +i) [0].")
-@click.option("--conditions", "rung", default=None, help="The ladder's rung [vrx].")
-@config_file_option("CameraStudyConfig fields (a [study.chase] table for the closed loop)")
-@click.option("--json", "as_json", is_flag=True, help="Print the study's JSON.")
-@click.option("--no-progress", is_flag=True, help="No progress bar.")
-@engine_options
+@options.grid_study_options("CameraStudyConfig", "the study's statistics")
 def camera(
     out: Path,
     speeds: list[float] | None,
@@ -52,10 +43,7 @@ def camera(
     rung: str | None,
     config_file: Path | None,
     as_json: bool,
-    no_progress: bool,
-    workers: int | None,
-    scheduler: str | None,
-    restart: bool,
+    run: StudyOptions,
 ) -> None:
     """Fly the same chases with the noise model (--camera model) and with rendered images and
     the AprilTag detector (--camera render); compare detection rate, errors against range,
@@ -68,22 +56,13 @@ def camera(
     from curvitrack.studies.camera_report import as_json as study_json
     from curvitrack.studies.camera_report import report_markdown, write_outputs
     from curvitrack.studies.camera_study import CameraStudyConfig, run_camera_study
-    from curvitrack.studies.engine import check_workers
 
     check_camera("render")
-    check_workers(workers, scheduler)
     check_output_folder(out)
-    options = {"speeds": speeds, "attempts": attempts, "methods": methods, "flights": flights,
-               "seed": seed, "rung": rung}  # fmt: skip
-    given = {name: value for name, value in options.items() if value is not None}
-    config = study_config(CameraStudyConfig, config_file, given)
-    runs = run_camera_study(
-        config, workers=workers, scheduler=scheduler, restart=restart, out=out,
-        progress=not no_progress,
+    given = options.given_options(
+        {"speeds": speeds, "attempts": attempts, "methods": methods, "flights": flights,
+         "seed": seed, "rung": rung}
     )  # fmt: skip
-    written = write_outputs(out, runs)
-    if as_json:
-        click.echo(json.dumps(study_json(runs), indent=2))
-        return
-    click.echo(report_markdown(runs))
-    echo_written(written)
+    config = options.study_config(CameraStudyConfig, config_file, given)
+    runs = run_camera_study(config, **run)
+    options.echo_study(as_json, study_json(runs), report_markdown(runs), write_outputs(out, runs))

@@ -2,43 +2,19 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-from typing import TypedDict
+from typing import TYPE_CHECKING
 
 import click
 
+from curvitrack.cli import study_options as options
 from curvitrack.cli.camera_options import camera_option, camera_values, check_camera
 from curvitrack.cli.conditions_option import conditions_option
-from curvitrack.cli.study_options import (
-    config_file_option,
-    engine_options,
-    methods_option,
-    study_config,
-)
 from curvitrack.cli.vehicle_options import check_vehicle_values, vehicle_options, vehicle_values
 
-
-class _EngineOptions(TypedDict):
-    """The engine options, passed on to the study runners as they are."""
-
-    workers: int | None
-    scheduler: str | None
-    restart: bool
-
-
-_DEFAULT = click.core.ParameterSource.DEFAULT
-
-
-def _parse_speeds(
-    ctx: click.Context, param: click.Parameter, value: str | None
-) -> tuple[float, ...] | None:
-    if value is None:
-        return None
-    try:
-        return tuple(float(part) for part in value.split(","))
-    except ValueError:
-        raise click.BadParameter(f"need numbers separated by commas, got {value!r}") from None
+if TYPE_CHECKING:
+    from curvitrack.studies.chase_study import ChaseStudyConfig
+    from curvitrack.studies.session import StudyOptions
 
 
 @click.command()
@@ -50,12 +26,12 @@ def _parse_speeds(
 )
 @click.option("--attempts", type=int, default=50, show_default=True, help="Attempts per method.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Base seed (attempt i: +i).")
-@methods_option
+@options.methods_option
 @click.option("--vessel", default="fast", show_default=True, help="Vessel preset.")
 @click.option("--speed", type=float, default=3.0, show_default=True, help="Vessel speed [m/s].")
 @click.option(
     "--speeds",
-    callback=_parse_speeds,
+    callback=options.comma_numbers,
     default=None,
     help="Comma-separated vessel speeds [m/s], e.g. 3,3.5,4,4.5,5: run the study at each (same "
     "seeds) into OUT/chase-<speed>ms/ and write OUT/speeds.md, speeds.json and speeds.png.",
@@ -92,13 +68,12 @@ def _parse_speeds(
 )
 @vehicle_options
 @camera_option
-@config_file_option(
+@options.config_file_option(
     "study settings (the fields of ChaseStudyConfig, e.g. a [chase.mission] table with "
     "view_margin = 0.0)"
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the statistics as JSON.")
-@click.option("--no-progress", is_flag=True, help="No progress bar.")
-@engine_options
+@options.study_run_options
 @click.pass_context
 def chase(
     ctx: click.Context,
@@ -108,7 +83,7 @@ def chase(
     methods: list[str] | None,
     vessel: str,
     speed: float,
-    speeds: tuple[float, ...] | None,
+    speeds: list[float] | None,
     scenario: str,
     conditions_name: str,
     sea_state: str,
@@ -120,10 +95,7 @@ def chase(
     camera: str | None,
     config_file: Path | None,
     as_json: bool,
-    no_progress: bool,
-    workers: int | None,
-    scheduler: str | None,
-    restart: bool,
+    run: StudyOptions,
 ) -> None:
     """Triangle with 120 deg turns: the UAV follows and lands with CurviTrack vs the 12D LKF.
 
@@ -142,57 +114,49 @@ def chase(
         table_markdown,
         write_outputs,
     )
-    from curvitrack.studies.engine import check_workers
     from curvitrack.studies.ladder import chase_values
 
-    check_workers(workers, scheduler)
     check_output_folder(out)
-    if speeds is not None and ctx.get_parameter_source("speed") is not _DEFAULT:
+    if speeds is not None and options.on_command_line(ctx, "speed"):
         raise InputError("give --speed or --speeds, not both")
     rung = conditions(conditions_name)
-    options = {
+    sources = {
         # before sea_state: a --sea-state given on the command line replaces the rung's waves
         "conditions_name": chase_values(rung),
-        "scenario": {"scenario": scenario},
+        "scenario": {"chase": {"scenario": scenario}},
         "attempts": {"attempts": attempts},
         "seed": {"seed": seed},
-        "vessel": {"vessel": vessel},
-        "speed": {"speed": speed},
-        "sea_state": {"sea_state": sea_state},
+        "vessel": {"chase": {"vessel": vessel}},
+        "speed": {"chase": {"speed": speed}},
+        "sea_state": {"chase": {"sea_state": sea_state}},
         "lkf_sensors": {"baseline_sensors": lkf_sensors},
-        "start": {"uav_start": start},
+        "start": {"chase": {"uav_start": start}},
         "methods": {} if methods is None else {"methods": methods},
     }
     defaults: dict = {}
     given: dict = {}
-    for name, values in options.items():
-        if ctx.get_parameter_source(name) is _DEFAULT:
+    for name, values in sources.items():
+        if not options.on_command_line(ctx, name):
             defaults = merge_values(defaults, values)
         else:
             given = merge_values(given, values)
     vehicle = vehicle_values(vehicle_interface, vehicle_tau, odometry_noise)
     vehicle |= camera_values(camera)
     given = merge_values(given, {"chase": vehicle} if vehicle else {})
-    config = study_config(ChaseStudyConfig, config_file, given, defaults)
+    config = options.study_config(ChaseStudyConfig, config_file, given, defaults)
     check_vehicle_values(vehicle, config.chase.vehicle_interface)
     check_camera(config.chase.camera)
-    engine = _EngineOptions(workers=workers, scheduler=scheduler, restart=restart)
     if speeds is not None:
-        _sweep(config, speeds, out, engine, progress=not no_progress, as_json=as_json)
+        _sweep(config, speeds, out, run, as_json=as_json)
         return
-    result = run_chase_study(config, out=out, progress=not no_progress, **engine)
-    written = write_outputs(out, result)
-    if as_json:
-        click.echo(json.dumps(result.as_json(), indent=2))
-        return
-    click.echo(table_markdown(result))
-    click.echo(f"{len(result.records)} methods x {config.attempts} attempts in {result.wall:.0f} s")
-    for name, path in written.items():
-        click.echo(f"{name:>10}: {path}")
+    result = run_chase_study(config, **run)
+    wall = f"{len(result.records)} methods x {config.attempts} attempts in {result.wall:.0f} s"
+    report = f"{table_markdown(result)}\n{wall}"
+    options.echo_study(as_json, result.as_json(), report, write_outputs(out, result))
 
 
 def _sweep(
-    config, speeds, out: Path, engine: _EngineOptions, *, progress: bool, as_json: bool
+    config: ChaseStudyConfig, speeds: list[float], out: Path, run: StudyOptions, *, as_json: bool
 ) -> None:
     from curvitrack.studies.chase_sweep import (
         run_speed_sweep,
@@ -205,11 +169,6 @@ def _sweep(
         if not as_json:
             click.echo(f"chase study at {speed:g} m/s ...", err=True)
 
-    points = run_speed_sweep(config, speeds, out, progress=progress, announce=announce, **engine)
+    points = run_speed_sweep(config, speeds, out, announce=announce, **run)
     written = write_sweep_outputs(out, points)
-    if as_json:
-        click.echo(json.dumps(sweep_json(points), indent=2))
-        return
-    click.echo(sweep_table_markdown(points))
-    for name, path in written.items():
-        click.echo(f"{name:>10}: {path}")
+    options.echo_study(as_json, sweep_json(points), sweep_table_markdown(points), written)

@@ -3,13 +3,18 @@ settings file."""
 
 from __future__ import annotations
 
+import functools
+import json
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from curvitrack.configbase import ConfigT
+
+if TYPE_CHECKING:
+    from curvitrack.studies.session import StudyOptions
 
 
 def config_file_option(what: str) -> Callable[..., Any]:
@@ -71,6 +76,64 @@ def engine_options(command: Callable[..., Any]) -> Callable[..., Any]:
     return command
 
 
+def grid_study_options(config_name: str, json_what: str) -> Callable[..., Any]:
+    """The options of a study over a grid of cells run on the ladder (``study vehicles``,
+    ``study camera``): ``--seed``, ``--conditions`` (the parameter ``rung``), ``--config`` (a
+    TOML of ``config_name``'s fields) and ``--json`` (print ``json_what``), then
+    :func:`study_run_options`."""
+    options = (
+        click.option("--seed", type=int, default=None, help="Base seed (attempt i: +i) [0]."),
+        click.option("--conditions", "rung", default=None, help="The ladder's rung [vrx]."),
+        config_file_option(f"{config_name} fields (a [study.chase] table for the closed loop)"),
+        click.option("--json", "as_json", is_flag=True, help=f"Print {json_what} as JSON."),
+    )
+
+    def decorate(command: Callable[..., Any]) -> Callable[..., Any]:
+        command = study_run_options(command)
+        for option in reversed(options):
+            command = option(command)
+        return command
+
+    return decorate
+
+
+def study_run_options(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Add ``--no-progress`` and the engine's options (:func:`engine_options`) to a study
+    command, which receives them, checked, as one argument ``run``: the
+    :class:`~curvitrack.studies.session.StudyOptions` of its study (``out``: its ``--out``)."""
+
+    @functools.wraps(command)
+    def with_run_options(
+        *args: Any,
+        workers: int | None,
+        scheduler: str | None,
+        restart: bool,
+        no_progress: bool,
+        **kwargs: Any,
+    ) -> Any:
+        from curvitrack.studies.engine import check_workers
+
+        check_workers(workers, scheduler)
+        run: StudyOptions = {
+            "workers": workers, "scheduler": scheduler, "restart": restart,
+            "progress": not no_progress, "out": kwargs.get("out"),
+        }  # fmt: skip
+        return command(*args, run=run, **kwargs)
+
+    progress = click.option("--no-progress", is_flag=True, help="No progress bar.")
+    return engine_options(progress(with_run_options))
+
+
+def on_command_line(ctx: click.Context, name: str) -> bool:
+    """Whether the option (parameter ``name``) was given, not left at its default."""
+    return ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT
+
+
+def given_options(options: Mapping[str, Any]) -> dict[str, Any]:
+    """The options given on the command line: those that are not None (the config's default)."""
+    return {name: value for name, value in options.items() if value is not None}
+
+
 def comma_numbers(
     ctx: click.Context, param: click.Parameter, value: str | None
 ) -> list[float] | None:
@@ -103,6 +166,16 @@ def study_config(
     source = f"{config_file} and {what}" if config_file else what
     values = merge_values(merge_values(defaults or {}, from_file), given)
     return build_config(model, values, source=source)
+
+
+def echo_study(as_json: bool, payload: Any, report: str, written: Mapping[str, Path]) -> None:
+    """A study's result on stdout: its JSON ``payload`` with ``--json``, else its Markdown
+    ``report`` and the files it wrote."""
+    if as_json:
+        click.echo(json.dumps(payload, indent=2))
+        return
+    click.echo(report)
+    echo_written(written)
 
 
 def echo_written(written: Mapping[str, Path]) -> None:

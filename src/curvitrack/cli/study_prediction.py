@@ -13,7 +13,7 @@ from curvitrack.cli.conditions_option import (
     sea_state_option,
 )
 from curvitrack.cli.predictor_options import lateral_drag_option, predictor_overrides
-from curvitrack.cli.study_options import engine_options
+from curvitrack.cli.study_options import engine_options, on_command_line
 
 
 @click.command()
@@ -79,8 +79,7 @@ def prediction(
                 f"--scenario: unknown real-world scenario {real_world!r}; valid: "
                 f"{', '.join(REAL_WORLD_SCENARIOS)}"
             )
-        source = click.get_current_context().get_parameter_source("speed")
-        if source is click.core.ParameterSource.DEFAULT:
+        if not on_command_line(click.get_current_context(), "speed"):
             speed = REAL_WORLD_SCENARIOS[real_world][0]
     check_output_folder(out)
     settings = build_config(

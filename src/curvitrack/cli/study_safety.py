@@ -4,18 +4,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
+from curvitrack.cli import study_options as options
 from curvitrack.cli.conditions_option import conditions_option_with
-from curvitrack.cli.study_options import (
-    config_file_option,
-    engine_options,
-    methods_option,
-    study_config,
-)
 
-_DEFAULT = click.core.ParameterSource.DEFAULT
+if TYPE_CHECKING:
+    from curvitrack.studies.session import StudyOptions
 
 
 @click.command()
@@ -28,10 +25,10 @@ _DEFAULT = click.core.ParameterSource.DEFAULT
 )
 @click.option("--attempts", type=int, default=None, help="Attempts per method [default: 3000].")
 @click.option("--seed", type=int, default=None, help="Base seed (attempt i: +i) [default: 0].")
-@methods_option
-@config_file_option(
-    "campaign settings (the fields of SafetyConfig: the chase study's, e.g. speed, sea_state, "
-    "methods)"
+@options.methods_option
+@options.config_file_option(
+    "campaign settings (the fields of SafetyConfig: the chase study's, e.g. methods, and a "
+    "[chase] table with speed, sea_state)"
 )
 @conditions_option_with("vrx")
 @click.option(
@@ -42,8 +39,7 @@ _DEFAULT = click.core.ParameterSource.DEFAULT
     "a running campaign too; writes the report's files into OUT.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the rates and percentiles as JSON.")
-@click.option("--no-progress", is_flag=True, help="No progress bar.")
-@engine_options
+@options.study_run_options
 @click.pass_context
 def safety(
     ctx: click.Context,
@@ -55,10 +51,7 @@ def safety(
     conditions_name: str,
     report: bool,
     as_json: bool,
-    no_progress: bool,
-    workers: int | None,
-    scheduler: str | None,
-    restart: bool,
+    run: StudyOptions,
 ) -> None:
     """Crash, miss and abort rates with exact upper bounds, and touchdown distributions, of
     CurviTrack and the 12D LKF at 4 m/s (one configuration, thousands of attempts).
@@ -67,26 +60,17 @@ def safety(
     UAV's localisation error; docs/simulator.md); a --config file's fields override the rung's."""
     from curvitrack.io.files import check_output_folder
     from curvitrack.sim.conditions import conditions
-    from curvitrack.studies.engine import check_workers
     from curvitrack.studies.ladder import chase_values
     from curvitrack.studies.safety import SafetyConfig, run_safety
 
     if report:
         _report(ctx, out, methods, attempts, as_json)
         return
-    check_workers(workers, scheduler)
     check_output_folder(out)
     rung = chase_values(conditions(conditions_name))
-    given = {
-        k: v
-        for k, v in {"attempts": attempts, "seed": seed, "methods": methods}.items()
-        if v is not None
-    }
-    config = study_config(SafetyConfig, config_file, given, rung, what="campaign options")
-    result = run_safety(
-        config, out, workers=workers, scheduler=scheduler, restart=restart,
-        progress=not no_progress,
-    )  # fmt: skip
+    given = options.given_options({"attempts": attempts, "seed": seed, "methods": methods})
+    config = options.study_config(SafetyConfig, config_file, given, rung, what="campaign options")
+    result = run_safety(config, **run)
     _show(out, result, as_json)
 
 
@@ -115,7 +99,7 @@ def _report(
     from curvitrack.studies.safety_interim import stored_safety
 
     flags = {param.name: param.opts[0] for param in ctx.command.params}
-    given = [flags[name] for name in _RUN_OPTIONS if ctx.get_parameter_source(name) is not _DEFAULT]
+    given = [flags[name] for name in _RUN_OPTIONS if options.on_command_line(ctx, name)]
     if given:
         raise InputError(
             f"--report reads the stored campaign's configuration; drop {', '.join(given)}"

@@ -3,19 +3,15 @@ response time and the deck's speed (:mod:`curvitrack.studies.vehicle_study`)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from curvitrack.cli.study_options import (
-    comma_names,
-    comma_numbers,
-    config_file_option,
-    echo_written,
-    engine_options,
-    study_config,
-)
+from curvitrack.cli import study_options as options
+
+if TYPE_CHECKING:
+    from curvitrack.studies.session import StudyOptions
 
 
 @click.command()
@@ -26,24 +22,19 @@ from curvitrack.cli.study_options import (
     help="Folder for vehicles.md, vehicles.json, landing_rate.png and the study store.",
 )
 @click.option(
-    "--interfaces", callback=comma_names, default=None,
+    "--interfaces", callback=options.comma_names, default=None,
     help="Comma-separated vehicle interfaces [default: mrs,velocity-lag,px4-velocity].",
 )  # fmt: skip
 @click.option(
-    "--taus", callback=comma_numbers, default=None,
+    "--taus", callback=options.comma_numbers, default=None,
     help="Comma-separated nominal response times [s] [default: 0.05,0.1,0.2,0.3,0.45,0.6].",
 )  # fmt: skip
 @click.option(
-    "--speeds", callback=comma_numbers, default=None,
+    "--speeds", callback=options.comma_numbers, default=None,
     help="Comma-separated deck speeds [m/s] [default: 2,3,4,5].",
 )  # fmt: skip
 @click.option("--attempts", type=int, default=None, help="Attempts per cell and speed [10].")
-@click.option("--seed", type=int, default=None, help="Base seed (attempt i: +i) [0].")
-@click.option("--conditions", "rung", default=None, help="The ladder's rung [vrx].")
-@config_file_option("VehicleStudyConfig fields (a [study.chase] table for the closed loop)")
-@click.option("--json", "as_json", is_flag=True, help="Print the cells as JSON.")
-@click.option("--no-progress", is_flag=True, help="No progress bar.")
-@engine_options
+@options.grid_study_options("VehicleStudyConfig", "the cells")
 def vehicles(
     out: Path,
     interfaces: list[str] | None,
@@ -54,10 +45,7 @@ def vehicles(
     rung: str | None,
     config_file: Path | None,
     as_json: bool,
-    no_progress: bool,
-    workers: int | None,
-    scheduler: str | None,
-    restart: bool,
+    run: StudyOptions,
 ) -> None:
     """Each vehicle interface, set to each response time and identified by a step test, chases
     and lands on the triangle at each speed (CurviTrack, the vrx rung).
@@ -66,7 +54,6 @@ def vehicles(
     crashed, max_limit_excess}}}}.
     """
     from curvitrack.io.files import check_output_folder
-    from curvitrack.studies.engine import check_workers
     from curvitrack.studies.vehicle_study import (
         VehicleStudyConfig,
         report_markdown,
@@ -74,25 +61,13 @@ def vehicles(
         write_outputs,
     )
 
-    check_workers(workers, scheduler)
     check_output_folder(out)
-    options = {
-        "interfaces": interfaces,
-        "response_times": taus,
-        "speeds": speeds,
-        "attempts": attempts,
-        "seed": seed,
-        "rung": rung,
-    }
-    given = {name: value for name, value in options.items() if value is not None}
-    config = study_config(VehicleStudyConfig, config_file, given)
-    result = run_vehicle_study(
-        config, workers=workers, scheduler=scheduler, restart=restart, out=out,
-        progress=not no_progress,
+    given = options.given_options(
+        {"interfaces": interfaces, "response_times": taus, "speeds": speeds,
+         "attempts": attempts, "seed": seed, "rung": rung}
     )  # fmt: skip
-    written = write_outputs(out, result)
-    if as_json:
-        click.echo(json.dumps(result.as_json(), indent=2))
-        return
-    click.echo(report_markdown(result))
-    echo_written(written)
+    config = options.study_config(VehicleStudyConfig, config_file, given)
+    result = run_vehicle_study(config, **run)
+    options.echo_study(
+        as_json, result.as_json(), report_markdown(result), write_outputs(out, result)
+    )

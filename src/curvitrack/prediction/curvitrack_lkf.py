@@ -97,6 +97,10 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
     config_class = CurviTrackConfig
     positional = 4
     pose_rows = (0, 1, 2, 3)
+    process_noise_fields = (
+        "position_noise", "position_noise", "z_noise", "heading_noise", "velocity_noise",
+        "velocity_noise", "vertical_velocity_noise", "heading_rate_noise",
+    )  # fmt: skip
 
     def __init__(self, config: CurviTrackConfig | None = None) -> None:
         config = config or CurviTrackConfig()
@@ -211,18 +215,9 @@ class CurviTrack(LinearPredictor[CurviTrackConfig]):
         self._models[sensor] = (rows, angle, np.maximum(R, floor), threshold)
 
     def _noise_intensity(self) -> Array:
+        """The diagonal intensity with the velocity / heading-rate correlation."""
         c = self.config
-        std = [
-            c.position_noise,
-            c.position_noise,
-            c.z_noise,
-            c.heading_noise,
-            c.velocity_noise,
-            c.velocity_noise,
-            c.vertical_velocity_noise,
-            c.heading_rate_noise,
-        ]
-        Q = np.diag(np.square(std))
+        Q = super()._noise_intensity()
         coupling = c.velocity_heading_rate_correlation * c.velocity_noise * c.heading_rate_noise
         Q[[4, 5, 7, 7], [7, 7, 4, 5]] = coupling
         return Q

@@ -9,7 +9,6 @@ and give the continuous process-noise intensity matrix.
 from __future__ import annotations
 
 import math
-from abc import abstractmethod
 from typing import ClassVar
 
 import numpy as np
@@ -43,6 +42,8 @@ class LinearPredictor(Predictor[ConfigT]):
     pose_rows: ClassVar[tuple[int, int, int, int]]
     #: state indices of the IMU's roll, pitch, heading and their rates (None: no IMU).
     imu_rows: ClassVar[tuple[int, ...] | None] = None
+    #: per state (2n), the config field of its process-noise standard deviation
+    process_noise_fields: ClassVar[tuple[str, ...]]
 
     def __init__(self, config: ConfigT) -> None:
         super().__init__(config)
@@ -89,9 +90,11 @@ class LinearPredictor(Predictor[ConfigT]):
                 self._threshold(len(std)),
             )
 
-    @abstractmethod
     def _noise_intensity(self) -> Array:
-        """Continuous process-noise intensity (variance per second), shape (2n, 2n)."""
+        """Continuous process-noise intensity (variance per second), shape (2n, 2n): the
+        squares of the :attr:`process_noise_fields` on the diagonal."""
+        std = [getattr(self.config, name) for name in self.process_noise_fields]
+        return np.diag(np.square(std))
 
     def _transition(self, dt: float) -> tuple[Array, Array]:
         """``A(dt)`` and ``Q(dt) = intensity dt``, cached for the few dt that recur (a camera

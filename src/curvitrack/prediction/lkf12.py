@@ -30,23 +30,11 @@ class Lkf12(LinearPredictor[Lkf12Config]):
     def __init__(self, config: Lkf12Config | None = None) -> None:
         super().__init__(config or Lkf12Config())
 
-    def _noise_intensity(self) -> Array:
-        c = self.config
-        std = [
-            c.position_noise,
-            c.position_noise,
-            c.z_noise,
-            c.attitude_noise,
-            c.attitude_noise,
-            c.heading_noise,
-            c.velocity_noise,
-            c.velocity_noise,
-            c.vertical_velocity_noise,
-            c.attitude_rate_noise,
-            c.attitude_rate_noise,
-            c.heading_rate_noise,
-        ]
-        return np.diag(np.square(std))
+    process_noise_fields = (
+        "position_noise", "position_noise", "z_noise", "attitude_noise", "attitude_noise",
+        "heading_noise", "velocity_noise", "velocity_noise", "vertical_velocity_noise",
+        "attitude_rate_noise", "attitude_rate_noise", "heading_rate_noise",
+    )  # fmt: skip
 
     def _forecast(self, horizons: Array) -> PosePrediction:
         t, x, P = self._require_initialised()

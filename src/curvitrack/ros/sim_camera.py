@@ -2,8 +2,8 @@
 tree that a camera driver and a UAV's state estimator would publish (docs/ros.md, "Camera
 input").
 
-At each camera frame time t (``apriltag.rate``, the first clock time at or after each k / rate)
-:meth:`SimCamera.poll` renders the image exposed from t - e to t (e =
+At each camera frame time t (``sensor_suite.apriltag.rate``, the first clock time at or after
+each k / rate) :meth:`SimCamera.poll` renders the image exposed from t - e to t (e =
 ``camera_chain.render.exposure_time``; :class:`~curvitrack.sim.camera_render.DeckRenderer`,
 ``camera_chain``) from the UAV's and the deck's true poses at both ends, the start extrapolated
 back from the world's current state (the UAV by its velocity and body rates, the deck by the
@@ -57,7 +57,7 @@ class SimCamera:
         self.renderer = DeckRenderer(chain.intrinsics, chain.mount, chain.layout, chain.render)
         self.rng = sensor_rng(seed, "camera_render")
         self.exposure, self.latency = chain.render.exposure_time, chain.processing_latency
-        self._schedule = Schedule(config.apriltag.rate)
+        self._schedule = Schedule(config.sensor_suite.apriltag.rate)
         self._in_flight: deque[tuple[float, float, NDArray[np.uint8]]] = deque()
         self.frames = 0
 

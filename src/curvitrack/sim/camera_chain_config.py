@@ -2,9 +2,9 @@
 mount, the deck's markers, the renderer, the detector and the time the detection takes.
 
 The noise model (``ChaseConfig.camera = "model"``, the default) uses none of this: its camera is
-``ChaseConfig.apriltag``. In both modes ``apriltag.rate`` is the frame rate; the per-frame record
-(:class:`~curvitrack.sim.camera_record.CameraFrames`) projects the deck into this chain's image
-in both modes.
+``ChaseConfig.sensor_suite.apriltag``. In both modes ``sensor_suite.apriltag.rate`` is the frame
+rate; the per-frame record (:class:`~curvitrack.sim.camera_record.CameraFrames`) projects the
+deck into this chain's image in both modes.
 """
 
 from __future__ import annotations

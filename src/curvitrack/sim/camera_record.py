@@ -1,15 +1,15 @@
 """The per-frame record of a chase's AprilTag camera (:class:`CameraFrames`, in
 ``ChaseResult.camera_frames``), in both camera modes (``ChaseConfig.camera``).
 
-One row per camera frame (``apriltag.rate``), whether or not it gave a measurement: the deck's
-true pose and the UAV's true state at the frame's stamp, what was measured (NaN when dropped)
-and why a frame was dropped. In ``"render"`` mode the measurement, the drop reason
+One row per camera frame (``sensor_suite.apriltag.rate``), whether or not it gave a measurement:
+the deck's true pose and the UAV's true state at the frame's stamp, what was measured (NaN when
+dropped) and why a frame was dropped. In ``"render"`` mode the measurement, the drop reason
 (:data:`~curvitrack.perception.deck_pose.DROP_REASONS`), the reprojection error and the ambiguity
 rule are the :class:`~curvitrack.perception.pipeline.MarkerPipeline`'s; in ``"model"`` mode they
 are the noise model's (:data:`MODEL_DROP_REASONS`; no reprojection error, no rule). The geometry
 columns (range, the deck's place in the image) are computed the same way in both modes, with
 ``ChaseConfig.camera_chain``'s camera and mount; ``model_visible`` is the noise model's field of
-view and range check (``apriltag.camera``) in both.
+view and range check (``sensor_suite.apriltag.camera``) in both.
 
 Recording costs a few microseconds a frame and draws no random numbers.
 """
@@ -37,7 +37,8 @@ F64 = NDArray[np.float64]
 
 #: the noise model's drop reasons (``"model"`` mode), beside the pipeline's (``"render"``)
 MODEL_DROP_REASONS: dict[str, str] = {
-    "out_of_view": "the noise model's field-of-view and range check failed (apriltag.camera)",
+    "out_of_view": "the noise model's field-of-view and range check failed "
+    "(sensor_suite.apriltag.camera)",
     "model_dropout": "in view, lost to the noise model's detection_probability",
 }
 
@@ -164,7 +165,7 @@ class CameraRecorder:
     def __init__(self, config: ChaseConfig) -> None:
         chain = config.camera_chain
         self.mode = config.camera
-        self._model_camera = PinholeCamera(config.apriltag.camera)
+        self._model_camera = PinholeCamera(config.sensor_suite.apriltag.camera)
         i = chain.intrinsics
         self._pinhole = (i.fx, i.fy, i.cx, i.cy, i.width, i.height)
         self._distortion = tuple(float(c) for c in i.distortion)

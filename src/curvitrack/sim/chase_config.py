@@ -33,7 +33,7 @@ from curvitrack.sim.real_world import REAL_WORLD_SCENARIOS, check_real_world_spe
 from curvitrack.sim.real_world_config import RealWorldConfig
 from curvitrack.sim.rotorpy_config import RotorpyConfig
 from curvitrack.sim.scenarios import SCENARIOS, scenario_path
-from curvitrack.sim.sensor_config import AprilTagConfig, GnssConfig, ImuConfig, UvdarConfig
+from curvitrack.sim.sensor_config import SensorSuiteConfig
 from curvitrack.sim.vehicle_config import (
     MrsInterfaceConfig,
     Px4VelocityConfig,
@@ -123,18 +123,19 @@ class ChaseConfig(AutopilotSettings):
         description="what the UAV's odometry adds after the localisation error: white noise on "
         "position and velocity, acceleration reported or not (off by default)",
     )
-    apriltag: AprilTagConfig = AprilTagConfig()
-    uvdar: UvdarConfig = UvdarConfig()
-    gnss: GnssConfig = GnssConfig()
-    imu: ImuConfig = ImuConfig()
+    sensor_suite: SensorSuiteConfig = Field(
+        default_factory=SensorSuiteConfig,
+        description="the deck's sensors (apriltag, uvdar, gnss, imu: rates, latencies, noise, "
+        "the camera's field of view; docs/sensors.md); the autopilot fuses those in sensors",
+    )
     rangefinder: RangefinderConfig = RangefinderConfig()
     camera: CameraMode = Field(
         "model",
-        description="the AprilTag camera: 'model', the noise model (apriltag: field of view, "
-        "range, noise growing with the distance; docs/sensors.md); 'render', each frame rendered "
-        "(camera_chain.render) and detected by the AprilTagDetector (camera_chain; needs "
-        "curvitrack[camera]); apriltag.rate is the frame rate in both (docs/simulator.md, 'The "
-        "rendered camera in the loop')",
+        description="the AprilTag camera: 'model', the noise model (sensor_suite.apriltag: "
+        "field of view, range, noise growing with the distance; docs/sensors.md); 'render', "
+        "each frame rendered (camera_chain.render) and detected by the AprilTagDetector "
+        "(camera_chain; needs curvitrack[camera]); sensor_suite.apriltag.rate is the frame rate "
+        "in both (docs/simulator.md, 'The rendered camera in the loop')",
     )
     camera_chain: CameraChainConfig = Field(
         default_factory=CameraChainConfig,
@@ -225,7 +226,7 @@ def vehicle_limits(config: ChaseConfig) -> VehicleLimits:
     PX4's velocity setpoint limits), the AprilTag camera and the vehicle interface's response
     (:func:`vehicle_response`), the response times scaled by ``response_time_scale``."""
     limits = config.mpc.constraints
-    camera = config.apriltag.camera
+    camera = config.sensor_suite.apriltag.camera
     horizontal_speed, vertical_speed = limits.horizontal.speed, limits.vertical.speed
     if config.vehicle_interface == "px4-velocity":
         px4 = config.px4_velocity

@@ -1,6 +1,6 @@
 """The AprilTag camera rendered and detected in the loop (``ChaseConfig.camera = "render"``).
 
-At each camera frame time t (``apriltag.rate``) :meth:`RenderedAprilTag.frame`:
+At each camera frame time t (``sensor_suite.apriltag.rate``) :meth:`RenderedAprilTag.frame`:
 
 1. renders the image (:class:`~curvitrack.sim.camera_render.DeckRenderer`,
    ``camera_chain``) exposed from t - e to t (e = ``camera_chain.render.exposure_time``), from

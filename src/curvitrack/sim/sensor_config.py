@@ -253,10 +253,11 @@ class ImuConfig(Config):
 
 
 class SensorSuiteConfig(Config):
-    """All simulated sensors and the follower camera of ``simulate_sensors``."""
+    """The simulated sensors of the deck, one table each (their names are
+    :data:`~curvitrack.prediction.measurements.SENSOR_NAMES`): the UAV's AprilTag camera and
+    UVDAR, and the vessel's GNSS and IMU."""
 
     apriltag: AprilTagConfig = Field(default_factory=AprilTagConfig)
     uvdar: UvdarConfig = Field(default_factory=UvdarConfig)
     gnss: GnssConfig = Field(default_factory=GnssConfig)
     imu: ImuConfig = Field(default_factory=ImuConfig)
-    follower: FollowerCameraConfig = Field(default_factory=FollowerCameraConfig)

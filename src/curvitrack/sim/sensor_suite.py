@@ -82,14 +82,15 @@ class SensorSuite:
 
     def __init__(self, config: ChaseConfig, seed: int) -> None:
         self.config = config
-        self.apriltag = AprilTagSensor(config.apriltag, sensor_rng(seed, "apriltag"))
-        self.uvdar = UvdarSensor(config.uvdar, sensor_rng(seed, "uvdar"))
-        self.gnss = GnssSensor(config.gnss, sensor_rng(seed, "gnss"))
-        self.imu = ImuSensor(config.imu, sensor_rng(seed, "imu"))
+        suite = config.sensor_suite
+        self.apriltag = AprilTagSensor(suite.apriltag, sensor_rng(seed, "apriltag"))
+        self.uvdar = UvdarSensor(suite.uvdar, sensor_rng(seed, "uvdar"))
+        self.gnss = GnssSensor(suite.gnss, sensor_rng(seed, "gnss"))
+        self.imu = ImuSensor(suite.imu, sensor_rng(seed, "imu"))
         self.rangefinder = Rangefinder(config.rangefinder, sensor_rng(seed, "rangefinder"))
-        self._camera = Schedule(config.apriltag.rate)
+        self._camera = Schedule(suite.apriltag.rate)
         self._extra = {
-            name: Schedule(getattr(config, name).rate)
+            name: Schedule(getattr(suite, name).rate)
             for name in config.sensors
             if name != "apriltag"
         }

@@ -196,8 +196,9 @@ def simulate_sensors(
     Args:
         truth: vessel ground truth (world ENU).
         names: any of ``apriltag``, ``uvdar``, ``gnss``, ``imu``.
-        camera: the UAV camera for the pose sensors: a :class:`FollowerCamera` (default, built from
-            ``config.follower``) or a :class:`CameraPose` track with one pose per truth sample.
+        camera: the UAV camera for the pose sensors: a :class:`FollowerCamera` (default: one with
+            the :class:`FollowerCameraConfig` defaults) or a :class:`CameraPose` track with one
+            pose per truth sample.
         seed: run seed; each sensor's noise depends only on (seed, sensor name).
         config: sensor configs (default :class:`SensorSuiteConfig`).
         localisation: the UAV's state-estimate error (None: exact); the camera sensors'
@@ -220,7 +221,7 @@ def simulate_sensors(
     config = config or SensorSuiteConfig()
     rngs = {name: sensor_rng(seed, name) for name in wanted}
     if camera is None:
-        camera = FollowerCamera(config.follower)
+        camera = FollowerCamera()
     track = camera.track(truth) if isinstance(camera, FollowerCamera) else camera
     sampler = TruthSampler(truth, track)
     logs: dict[str, PoseLog | SensorLog] = {}

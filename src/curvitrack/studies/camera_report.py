@@ -32,7 +32,7 @@ def refit_of(runs: CameraStudyRuns) -> dict[str, Any]:
     chase = runs.runs[0].study.chase
     return refit_model(
         runs.frames("render", "flight"), _edges(runs), runs.config.outlier_heading,
-        chase.camera_chain.intrinsics, chase.apriltag.camera.max_range,
+        chase.camera_chain.intrinsics, chase.sensor_suite.apriltag.camera.max_range,
     )  # fmt: skip
 
 
@@ -157,7 +157,8 @@ def report_markdown(runs: CameraStudyRuns) -> str:
         "",
         markdown_table(["mode", *_bins(TILT_EDGES, "deg")],
                        breakdown_rows(runs, "tilt_deg", TILT_EDGES)),
-        "", "## The refitted model (`refit.toml`, the `[apriltag]` table of a chase config)", "",
+        "", "## The refitted model (`refit.toml`, the `[sensor_suite.apriltag]` table of a chase "
+        "config)", "",
         "```toml", refit_toml(runs.refit).rstrip(), "```",
         "", "## Landings: the chase attempts in both modes", "",
         markdown_table(["speed", "method", "model", "render"], landing_rows(runs)),
@@ -168,12 +169,14 @@ def report_markdown(runs: CameraStudyRuns) -> str:
 
 
 def refit_toml(refit: dict[str, Any]) -> str:
-    """The refitted fields as a ``[apriltag]`` TOML table (and its ``[apriltag.camera]``)."""
+    """The refitted fields as a chase config's ``[sensor_suite.apriltag]`` TOML table (and its
+    ``[sensor_suite.apriltag.camera]``)."""
     flat = [f"{k} = {v!r}" for k, v in refit.items() if not isinstance(v, dict)]
     nested = [(k, v) for k, v in refit.items() if isinstance(v, dict)]
-    text = "[apriltag]\n" + "\n".join(flat) + "\n"
+    text = "[sensor_suite.apriltag]\n" + "\n".join(flat) + "\n"
     for name, table in nested:
-        text += f"\n[apriltag.{name}]\n" + "\n".join(f"{k} = {v!r}" for k, v in table.items())
+        rows = "\n".join(f"{k} = {v!r}" for k, v in table.items())
+        text += f"\n[sensor_suite.apriltag.{name}]\n" + rows
         text += "\n"
     return text
 

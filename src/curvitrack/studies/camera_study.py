@@ -17,16 +17,15 @@ camera in the loop"), on one rung of the ladder (``vrx`` by default):
 
 Statistics of each mode's frames: :mod:`curvitrack.studies.camera_statistics`. Outputs
 (:mod:`curvitrack.studies.camera_report`): ``camera.md``, ``camera.json``, ``refit.toml`` (the
-refitted ``[apriltag]`` table, to paste into a chase config), ``error_vs_range.png`` and
-``example_frame.png``.
+refitted ``[sensor_suite.apriltag]`` table, to paste into a chase config),
+``error_vs_range.png`` and ``example_frame.png``.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -37,9 +36,9 @@ from curvitrack.sim.closed_loop import run_chase
 from curvitrack.sim.conditions import conditions
 from curvitrack.studies.camera_statistics import FrameSample
 from curvitrack.studies.chase_study import ChaseStudyConfig, check_study, classify
-from curvitrack.studies.engine import Attempt, Engine, engine_for
+from curvitrack.studies.engine import Attempt
 from curvitrack.studies.ladder import chase_values
-from curvitrack.studies.store import open_store
+from curvitrack.studies.session import StudyOptions, StudySession, study_session
 
 #: the camera modes of the study; "model-refit" flies the noise model refitted to "render"
 MODES = ("model", "render", "model-refit")
@@ -134,13 +133,13 @@ def _study(
 ) -> ChaseStudyConfig:
     rung = chase_values(conditions(config.rung))
     camera = "model" if mode == "model-refit" else mode
-    chase: dict[str, Any] = {"camera": camera}
+    chase: dict[str, Any] = {"camera": camera, "speed": speed}
     if mode == "model-refit":
-        chase["apriltag"] = refit
+        chase["sensor_suite"] = {"apriltag": refit}
     values = merge_values(
         merge_values(config.study.model_dump(), rung),
-        {"speed": speed, "attempts": config.attempts, "seed": config.seed,
-         "methods": list(config.methods), "chase": chase},
+        {"attempts": config.attempts, "seed": config.seed, "methods": list(config.methods),
+         "chase": chase},
     )  # fmt: skip
     return build_config(ChaseStudyConfig, values, source="camera study")
 
@@ -240,7 +239,7 @@ class CameraStudyRuns:
 
 
 def _engine_run(
-    runner: Any, store: Any, runs: list[Run], config: CameraStudyConfig, progress: bool
+    session: StudySession, runs: list[Run], config: CameraStudyConfig
 ) -> list[RunPayload]:
     attempts = [
         Attempt(key=run.key, function=_fly_shared, args=(i, config.flight_duration),
@@ -249,33 +248,21 @@ def _engine_run(
                 cost=config.flight_duration if run.kind == "flight" else 60.0)
         for i, run in enumerate(runs)
     ]  # fmt: skip
-    return list(runner.run(attempts, store, describe, desc="camera", progress=progress,
-                           shared=runs, tally=("crashed",)))  # fmt: skip
+    return session.run(attempts, describe, desc="camera", shared=runs, tally=("crashed",))
 
 
-def run_camera_study(
-    config: CameraStudyConfig,
-    *,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    engine: Engine | None = None,
-    out: str | Path | None = None,
-    restart: bool = False,
-    progress: bool = True,
-) -> CameraStudyRuns:
+def run_camera_study(config: CameraStudyConfig, **options: Unpack[StudyOptions]) -> CameraStudyRuns:
     """Fly "model" and "render", refit the model to "render", fly "model-refit" (module
-    docstring); every run stored in ``out``'s study store (resumed; ``restart`` discards it)."""
+    docstring); every run stored in the study store (``options``:
+    :class:`~curvitrack.studies.session.StudyOptions`; resumed)."""
     from curvitrack.studies.camera_report import refit_of
 
     start = time.perf_counter()
     first = build_runs(config, ("model", "render"), {})
-    with (
-        engine_for(engine, workers, scheduler) as runner,
-        open_store(out, config.model_dump(mode="json"), restart=restart) as store,
-    ):
-        payloads = _engine_run(runner, store, first, config, progress)
+    with study_session(config.model_dump(mode="json"), **options) as session:
+        payloads = _engine_run(session, first, config)
         partial = CameraStudyRuns(config, first, payloads, {}, 0.0)
         refit = refit_of(partial)
         second = build_runs(config, ("model-refit",), refit)
-        payloads += _engine_run(runner, store, second, config, progress)
+        payloads += _engine_run(session, second, config)
     return CameraStudyRuns(config, first + second, payloads, refit, time.perf_counter() - start)

@@ -57,7 +57,8 @@ def write_histogram(path: str | Path, result) -> Path:
     ax.set_xlabel("horizontal UAV-deck distance while following in turns [m]")
     ax.set_ylabel("share of control ticks")
     ax.set_title(
-        f"triangle, {c.vessel} at {c.speed:g} m/s, |yaw rate| > {c.turn_rate_threshold:g} rad/s"
+        f"triangle, {c.chase.vessel} at {c.chase.speed:g} m/s, "
+        f"|yaw rate| > {c.turn_rate_threshold:g} rad/s"
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)

@@ -32,13 +32,13 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, ClassVar, Literal, Self, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import Field, field_validator, model_validator
 
-from curvitrack.configbase import Config, build_config
+from curvitrack.configbase import Config, build_config, merge_values
 from curvitrack.control.mission_types import AttemptOutcome
 from curvitrack.errors import InputError
 from curvitrack.io.markdown import markdown_table
@@ -47,9 +47,9 @@ from curvitrack.sim.chase_config import ChaseConfig, check_chase
 from curvitrack.sim.chase_log import ChaseResult
 from curvitrack.sim.closed_loop import run_chase
 from curvitrack.sim.sensors import sensor_rng
-from curvitrack.studies.engine import Attempt, Engine, engine_for
+from curvitrack.studies.engine import Attempt
+from curvitrack.studies.session import StudyOptions, study_session
 from curvitrack.studies.statistics import share_within, wilson_interval
-from curvitrack.studies.store import open_store
 
 #: the paper's numbers (VRX + MRS simulation, "Chasing and Landing Results").
 PAPER: dict[str, dict[str, float]] = {
@@ -61,37 +61,20 @@ OUTCOMES = ("success", "aborted", "crashed", "missed", "unfinished")
 #: the outcomes that put the UAV in the water or off the deck: what a campaign report lists
 OFF_DECK = ("crashed", "missed")
 METHODS = ("curvitrack", "lkf12")
+#: the closed loop's fields that a study TOML gives in its ``chase`` table, not at the top
+CHASE_FIELDS = ("scenario", "vessel", "speed", "sea_state", "uav_start")
 
 
 class ChaseStudyConfig(Config):
-    """What the chase study simulates; every number with its unit and source."""
+    """What the chase study simulates; every number with its unit and source.
+
+    The closed loop of every attempt is ``chase`` (a :class:`ChaseConfig`): the study adds the
+    attempts, their landing requests and what each method fuses.
+    """
 
     attempts: int = Field(50, ge=1, description="landing attempts per method (paper: 50)")
     seed: int = Field(0, ge=0, description="base seed; attempt i runs with seed + i")
     methods: tuple[str, ...] = Field(METHODS, description="predictors compared (paper: 2)")
-    vessel: str = Field(
-        "fast",
-        description="vessel preset: a WAM-V hull with thrusters able to hold the chase speed "
-        "(VRX's WAM-V holds 1.37 m/s; the paper is about high-speed chases; docs/studies.md)",
-    )
-    speed: float = Field(
-        3.0,
-        gt=0.0,
-        description="vessel speed [m/s]: the paper's fastest water run (sub-5 m USV, 3 m/s)",
-    )
-    scenario: str = Field(
-        "triangle",
-        description="the deck's path: the triangle with 120 deg turns (the study's), or a "
-        "real-world preset (land-board, towed-dinghy, usv-5m: curvitrack.sim.real_world)",
-    )
-    sea_state: str = Field("vrx-task", description="wave preset (VRX task worlds)")
-    uav_start: Literal["following", "ahead"] = Field(
-        "following",
-        description="'following': every attempt's UAV starts at the follow height above the deck "
-        "with its velocity, the paper's protocol ('once the UAV was following the USV, the "
-        "mission controller initiated landing at a random time'); 'ahead': it starts hovering "
-        "ahead of the deck and must acquire and catch it first (ChaseConfig.uav_start)",
-    )
     landing_window: tuple[float, float] = Field(
         (10.0, 52.0),
         description="the landing request time is drawn uniformly from [start, end] [s]; the "
@@ -113,11 +96,35 @@ class ChaseStudyConfig(Config):
     turn_rate_threshold: float = Field(
         0.1, gt=0.0, description="a tick is 'in a turn' above this |yaw rate| [rad/s] (paper)"
     )
+    #: the study's defaults of its chase's fields, laid under a given ``chase`` table
+    chase_defaults: ClassVar[dict[str, Any]] = {"uav_start": "following"}
+
     chase: ChaseConfig = Field(
         default_factory=ChaseConfig,
-        description="the closed loop (its scenario, vessel, speed, sea state, UAV start, duration "
-        "and landing time are set by the study)",
+        description="the template of every attempt's closed loop: its scenario (the triangle "
+        "with 120 deg turns), vessel (a WAM-V hull with thrusters able to hold the chase "
+        "speed; VRX's WAM-V holds 1.37 m/s), speed (3 m/s, the paper's fastest water run), sea "
+        "state and UAV start are the chase's; the default UAV start is 'following', the "
+        "paper's protocol ('once the UAV was following the USV, the mission controller "
+        "initiated landing at a random time'). The study sets each attempt's sensors, landing "
+        "time and duration",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _chase_table(cls, values: Any) -> Any:
+        if not isinstance(values, dict):
+            return values
+        moved = [name for name in CHASE_FIELDS if name in values]
+        if moved:
+            raise ValueError(
+                f"{', '.join(moved)}: a setting of the closed loop; give it in the study's "
+                f"chase table ([chase] in a study TOML), e.g. chase.{moved[0]}"
+            )
+        chase = values.get("chase", {})
+        if isinstance(chase, dict):
+            values = {**values, "chase": merge_values(cls.chase_defaults, chase)}
+        return values
 
     @field_validator("methods")
     @classmethod
@@ -144,15 +151,16 @@ class ChaseStudyConfig(Config):
         values = self.chase.model_dump()
         values.update(
             sensors=self.sensors(method),
-            scenario=self.scenario,
-            vessel=self.vessel,
-            speed=self.speed,
-            sea_state=self.sea_state,
-            uav_start=self.uav_start,
             landing_time=landing_time,
             duration=landing_time + self.landing_budget,
         )
         return build_config(ChaseConfig, values, source="chase study")
+
+    def with_chase(self, **values: Any) -> Self:
+        """This study with the closed loop's fields ``values`` changed (validated), e.g.
+        ``with_chase(speed=4.0)``."""
+        merged = merge_values(self.model_dump(), {"chase": values})
+        return build_config(type(self), merged, source="chase study")
 
     def landing_time(self, index: int) -> float:
         """The landing request time [s] of attempt ``index`` (seeded, equal for all methods)."""
@@ -371,13 +379,13 @@ def attempts_of(config: ChaseStudyConfig, example_index: int = 0) -> list[Attemp
     runs :func:`run_attempt` with ``config`` as the engine's shared data."""
     return [
         Attempt(
-            key=attempt_key(config.speed, index, method),
+            key=attempt_key(config.chase.speed, index, method),
             function=run_attempt,
             args=(method, index, index == example_index),
             seed=config.seed + index,
             method=method,
-            speed=config.speed,
-            rung=config.sea_state,
+            speed=config.chase.speed,
+            rung=config.chase.sea_state,
             cost=config.landing_time(index),  # the following before the request dominates
         )
         for index in range(config.attempts)
@@ -394,19 +402,11 @@ def describe(payload: tuple[AttemptRecord, ChaseResult | None]) -> tuple[str, di
 
 
 def run_chase_study(
-    config: ChaseStudyConfig,
-    *,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    engine: Engine | None = None,
-    out: str | Path | None = None,
-    restart: bool = False,
-    progress: bool = True,
-    example_index: int = 0,
+    config: ChaseStudyConfig, *, example_index: int = 0, **options: Unpack[StudyOptions]
 ) -> ChaseStudyResult:
-    """Run every attempt of every method on the study engine (:mod:`curvitrack.studies.engine`:
-    ``engine``, or one for ``workers`` / ``scheduler``), storing them in ``out``'s study store
-    (resumed if it holds attempts of this configuration; ``restart`` discards them).
+    """Run every attempt of every method on the study engine, storing them in the study store
+    (``options``: :class:`~curvitrack.studies.session.StudyOptions`; a store that holds attempts
+    of this configuration is resumed).
 
     The configs are checked (:func:`check_chase`) before any attempt runs; attempt
     ``example_index`` of each method is kept whole for the example figure. The table is built
@@ -417,21 +417,11 @@ def run_chase_study(
     check_study(config)
     start = time.perf_counter()
     attempts = attempts_of(config, example_index)
-    with (
-        engine_for(engine, workers, scheduler) as runner,
-        open_store(
-            out, config.model_dump(mode="json"), restart=restart, extent=STUDY_EXTENT
-        ) as store,
-    ):
-        payloads = runner.run(
-            attempts,
-            store,
-            describe,
-            desc=f"chase {config.speed:g} m/s",
-            progress=progress,
-            shared=config,
+    with study_session(config.model_dump(mode="json"), extent=STUDY_EXTENT, **options) as session:
+        payloads = session.run(
+            attempts, describe, desc=f"chase {config.chase.speed:g} m/s", shared=config,
             tally=OFF_DECK,
-        )
+        )  # fmt: skip
     records: dict[str, list[AttemptRecord]] = {m: [] for m in config.methods}
     examples: dict[str, ChaseResult] = {}
     for summary, run in payloads:

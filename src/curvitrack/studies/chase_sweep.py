@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Unpack
 
 from curvitrack.errors import InputError
 from curvitrack.io.markdown import markdown_table
@@ -27,7 +28,8 @@ from curvitrack.studies.chase_study import (
     success_rate,
     write_outputs,
 )
-from curvitrack.studies.engine import Engine, engine_for
+from curvitrack.studies.engine import engine_for
+from curvitrack.studies.session import StudyOptions
 
 
 @dataclass(frozen=True)
@@ -62,33 +64,30 @@ def run_speed_sweep(
     speeds: Sequence[float],
     out_dir: str | Path,
     *,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    engine: Engine | None = None,
-    restart: bool = False,
-    progress: bool = True,
-    announce=None,
+    announce: Callable[[float], None] | None = None,
+    **options: Unpack[StudyOptions],
 ) -> list[SweepPoint]:
     """Run ``config`` at each speed and write each study's outputs to :func:`speed_folder`.
 
     Every speed is checked (vessel and UAV limits, :func:`~curvitrack.studies.chase_study.
     check_study`) before the first run. ``announce(speed)`` is called before each study. All
-    speeds run on one engine (``engine``, or one for ``workers`` / ``scheduler``); each speed
-    has its own study store in its folder (resumed; ``restart`` discards them).
+    speeds run on one engine (``options``: :class:`~curvitrack.studies.session.StudyOptions`;
+    its ``engine``, or one for its ``workers`` / ``scheduler``); each speed has its own study
+    store in its folder (resumed; ``restart`` discards them; ``out`` is not used).
     """
     values = check_speeds(speeds)
-    configs = [config.model_copy(update={"speed": v}) for v in values]
+    configs = [config.with_chase(speed=v) for v in values]
     for study in configs:
         check_study(study)
     points = []
-    with engine_for(engine, workers, scheduler) as runner:
+    engine = options.get("engine")
+    with engine_for(engine, options.get("workers"), options.get("scheduler")) as runner:
         for speed, study in zip(values, configs, strict=True):
             if announce is not None:
                 announce(speed)
             folder = speed_folder(out_dir, speed)
-            result = run_chase_study(
-                study, engine=runner, out=folder, restart=restart, progress=progress
-            )
+            here: StudyOptions = {**options, "engine": runner, "out": folder}
+            result = run_chase_study(study, **here)
             points.append(SweepPoint(speed, result, write_outputs(folder, result)))
     return points
 

@@ -33,10 +33,10 @@ from curvitrack.configbase import Config
 from curvitrack.errors import InputError
 from curvitrack.io.markdown import markdown_table
 from curvitrack.prediction.config import UkfVesselModel
-from curvitrack.studies.engine import Attempt, Engine, check_workers, engine_for
+from curvitrack.studies.engine import Attempt, Engine, check_workers
 from curvitrack.studies.prediction_cases import Case, CaseSettings, run_case
 from curvitrack.studies.prediction_metrics import ErrorStats, error_stats, xy_errors
-from curvitrack.studies.store import StudyStore, open_store
+from curvitrack.studies.session import StudySession, study_session
 from curvitrack.studies.tuning import TUNABLE, TUNING_HORIZONS, coordinate_search
 
 
@@ -219,8 +219,8 @@ def _describe(result: RunResult) -> tuple[str, dict]:
 class _Evaluator:
     """Memoised runs (in memory and in the study store), each batch on the study engine."""
 
-    def __init__(self, engine: Engine, store: StudyStore, shared: Shared, seed: int) -> None:
-        self.engine, self.store, self.shared, self.seed = engine, store, shared, seed
+    def __init__(self, session: StudySession, shared: Shared, seed: int) -> None:
+        self.session, self.shared, self.seed = session, shared, seed
         self.memo: dict[RunKey, RunResult] = {}
 
     def runs(self, keys: list[RunKey]) -> list[RunResult]:
@@ -230,8 +230,8 @@ class _Evaluator:
                 Attempt(json.dumps(k), _run, (k,), seed=self.seed, method=k[0], rung=k[2])
                 for k in missing
             ]
-            results = self.engine.run(
-                attempts, self.store, _describe, progress=False, shared=self.shared
+            results = self.session.run(
+                attempts, _describe, desc="generalization", shared=self.shared
             )
             self.memo.update(zip(missing, results, strict=True))
         return [self.memo[k] for k in keys]
@@ -323,12 +323,11 @@ def _evaluator(
 ) -> Iterator[_Evaluator]:
     """A memoising evaluator over ``cases`` on the study engine, its runs stored in ``out``."""
     case_settings = CaseSettings(warmup_s=settings.warmup_s, every_s=settings.every_s)
-    fields = settings.model_dump(mode="json")
-    with (
-        engine_for(engine, workers, scheduler) as runner,
-        open_store(out, fields, restart=restart) as store,
-    ):
-        yield _Evaluator(runner, store, (cases, case_settings), settings.seed)
+    with study_session(
+        settings.model_dump(mode="json"), engine=engine, workers=workers, scheduler=scheduler,
+        out=out, restart=restart, progress=False,
+    ) as session:  # fmt: skip
+        yield _Evaluator(session, (cases, case_settings), settings.seed)
 
 
 def tune_on_family(

@@ -36,8 +36,8 @@ def chase_values(rung: Conditions) -> dict[str, Any]:
     """The :class:`ChaseStudyConfig` fields a rung sets: its waves, the disturbances of the
     vessel's run and the UAV's localisation error."""
     return {
-        "sea_state": rung.sea_state,
         "chase": {
+            "sea_state": rung.sea_state,
             "vessel_sim": {"disturbances": rung.disturbances.model_dump()},
             "localisation": rung.localisation.model_dump(),
         },
@@ -49,7 +49,8 @@ def chase_rung(config: ChaseStudyConfig) -> str:
     "custom" if it matches none (for the reports' headings)."""
     from curvitrack.sim.conditions import conditions
 
-    world = (config.sea_state, config.chase.vessel_sim.disturbances, config.chase.localisation)
+    chase = config.chase
+    world = (chase.sea_state, chase.vessel_sim.disturbances, chase.localisation)
     for name in RUNGS:
         rung = conditions(name)
         if world == (rung.sea_state, rung.disturbances, rung.localisation):

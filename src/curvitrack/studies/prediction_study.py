@@ -10,15 +10,16 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Unpack
 
 import numpy as np
 
 from curvitrack.io.markdown import markdown_table
 from curvitrack.prediction.registry import BUILT_IN
-from curvitrack.studies.engine import Attempt, Engine, engine_for
+from curvitrack.studies.engine import Attempt
 from curvitrack.studies.prediction_cases import Case, CaseSettings, run_case, simulate_case
 from curvitrack.studies.prediction_metrics import ErrorStats, PredictionRun, error_stats, xy_errors
-from curvitrack.studies.store import open_store
+from curvitrack.studies.session import StudyOptions, study_session
 
 EVALUATION_SCENARIO = "figure8"
 EVALUATION_SEED = 7
@@ -80,15 +81,12 @@ def run_prediction_study(
     seed: int = EVALUATION_SEED,
     methods: tuple[str, ...] = BUILT_IN,
     overrides: dict[str, dict] | None = None,
-    *,
-    engine: Engine | None = None,
-    workers: int | None = 1,
-    scheduler: str | None = None,
-    out: Path | None = None,
-    restart: bool = False,
+    **options: Unpack[StudyOptions],
 ) -> StudyResult:
     """Simulate the figure-8 case (here) and score every method on it, each method (and each
-    baseline's AprilTag-only ablation) one attempt on the study engine, stored in ``out``.
+    baseline's AprilTag-only ablation) one attempt on the study engine, stored in ``out``
+    (``options``: :class:`~curvitrack.studies.session.StudyOptions`; here ``workers`` defaults
+    to 1 and ``progress`` to False).
 
     ``overrides`` maps a method to config fields replacing its tuned defaults (e.g. a hull's own
     ``lateral_drag_per_s`` for CurviTrack).
@@ -114,14 +112,11 @@ def run_prediction_study(
         "settings": settings.model_dump(mode="json"), "horizons": list(horizons), "seed": seed,
         "overrides": overrides,
     }  # fmt: skip
-    with (
-        engine_for(engine, workers, scheduler) as runner,
-        open_store(out, fields, restart=restart) as store,
-    ):
-        payloads = runner.run(
-            attempts, store, _describe, desc="prediction", progress=False,
-            shared=(case, horizons, settings),
-        )  # fmt: skip
+    chosen: StudyOptions = {"workers": 1, "progress": False, **options}
+    with study_session(fields, **chosen) as session:
+        payloads = session.run(
+            attempts, _describe, desc="prediction", shared=(case, horizons, settings)
+        )
     stats: dict[float, dict[str, ErrorStats]] = {h: {} for h in horizons}
     ablation: dict[float, dict[str, ErrorStats]] = {h: {} for h in horizons}
     runs, rejections = {}, {}

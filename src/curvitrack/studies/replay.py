@@ -125,7 +125,8 @@ def replay_attempt(folder: str | Path, key: str) -> Replay:
 def key_of(folder: str | Path, index: int, method: str) -> str:
     """The key of attempt ``index`` of ``method`` in the study stored in ``folder``."""
     with read_store(folder) as (_, stored_config):
-        speed = stored_config.get("speed")
+        chase = stored_config.get("chase")
+        speed = chase.get("speed") if isinstance(chase, dict) else None
     if not isinstance(speed, int | float):
         raise InputError(f"{folder}: not a chase or safety study (no vessel speed stored)")
     return attempt_key(float(speed), index, method)

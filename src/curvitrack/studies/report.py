@@ -88,21 +88,23 @@ def chase_section(chase: ChaseStudyResult, files: dict[str, Path], out_dir: Path
         if c.baseline_sensors == "apriltag"
         else "AprilTag, UVDAR, GNSS and IMU for the 12D LKF, AprilTag for CurviTrack"
     )
+    loop = c.chase
+    radius = loop.vessel_sim.geometry.triangle_radius
     lines = [
-        f"### `{c.vessel}` at {c.speed:g} m/s",
+        f"### `{loop.vessel}` at {loop.speed:g} m/s",
         "",
-        f"Triangle with 120 deg turns (radius {c.chase.vessel_sim.geometry.triangle_radius:g} m, "
-        f"yaw rate {c.speed / c.chase.vessel_sim.geometry.triangle_radius:.2f} rad/s in turns), "
-        f"sea state `{c.sea_state}`; {c.attempts} attempts per method (seeds "
+        f"Triangle with 120 deg turns (radius {radius:g} m, yaw rate "
+        f"{loop.speed / radius:.2f} rad/s in turns), "
+        f"sea state `{loop.sea_state}`; {c.attempts} attempts per method (seeds "
         f"{c.seed}..{c.seed + c.attempts - 1}), each a closed-loop run with the landing requested "
         f"at a random time in [{c.landing_window[0]:g}, {c.landing_window[1]:g}] s; both "
         f"predictors on {sensors}. Wall time {chase.wall:.0f} s.",
         "",
         chase_table(chase),
         "",
-        f"![turn distances, {c.speed:g} m/s]({_link(files['histogram'], out_dir)})",
+        f"![turn distances, {loop.speed:g} m/s]({_link(files['histogram'], out_dir)})",
         "",
-        f"![example run, {c.speed:g} m/s]({_link(files['example'], out_dir)})",
+        f"![example run, {loop.speed:g} m/s]({_link(files['example'], out_dir)})",
         "",
     ]
     goals = chase_goals(chase)

@@ -33,8 +33,15 @@ from curvitrack.studies.chase_study import (
 )
 from curvitrack.studies.chase_sweep import SweepPoint, run_speed_sweep, write_sweep_outputs
 from curvitrack.studies.engine import Engine
+from curvitrack.studies.generalization import (
+    GeneralizationResult,
+    GeneralizationSettings,
+    run_generalization_study,
+)
+from curvitrack.studies.generalization import write_outputs as write_generalization_outputs
 from curvitrack.studies.ladder import RUNGS, chase_values, prediction_values
 from curvitrack.studies.prediction_cases import CaseSettings
+from curvitrack.studies.session import StudyOptions
 from curvitrack.studies.vehicle_study import (
     VehicleStudyConfig,
     VehicleStudyResult,
@@ -88,40 +95,120 @@ def real_world_folder(out: Path, scenario: str, speed: float) -> Path:
     return out / "real-world" / f"{scenario}-{speed:g}ms"
 
 
-def run_prediction_ladder(
-    values: dict, out: Path, engine: Engine, *, restart: bool, say: Callable[[str], None]
-) -> dict[str, PredictionRun]:
-    """The prediction study on every rung (``values``: the size's CaseSettings fields)."""
-    runs = {}
-    for rung in RUNGS:
-        settings = build_config(
-            CaseSettings, {**values, **prediction_values(conditions(rung))}, "reproduce sizes"
+@dataclass(frozen=True)
+class Reproduction:
+    """Where ``reproduce``'s studies run: the report's folder ``out`` (each study in its own
+    folder below it), the one ``engine``, whether to discard the stores (``restart``), show
+    progress bars, and ``say`` what starts. Each method runs one part of the plan (module
+    docstring) on the study fields ``values`` of the chosen size."""
+
+    out: Path
+    engine: Engine
+    restart: bool
+    progress: bool
+    say: Callable[[str], None]
+
+    def options(self, folder: Path, progress: bool | None = None) -> StudyOptions:
+        """The study options of a study stored in ``folder``."""
+        shown = self.progress if progress is None else progress
+        return {"engine": self.engine, "out": folder, "restart": self.restart, "progress": shown}
+
+    def prediction_ladder(self, values: dict) -> dict[str, PredictionRun]:
+        """The prediction study on every rung (``values``: CaseSettings fields)."""
+        runs = {}
+        for rung in RUNGS:
+            settings = build_config(
+                CaseSettings, {**values, **prediction_values(conditions(rung))}, "reproduce sizes"
+            )
+            self.say(
+                f"prediction study on `{rung}`: {settings.vessel}, {settings.duration:g} s ..."
+            )
+            runs[rung] = self._prediction(settings, prediction_folder(self.out, rung))
+        return runs
+
+    def real_world_prediction(self, values: dict) -> list[PredictionRun]:
+        """The prediction study on the real-world presets of :data:`REAL_WORLD_PREDICTION`."""
+        runs = []
+        for scenario, speed in REAL_WORLD_PREDICTION:
+            settings = build_config(
+                CaseSettings, {**values, "real_world": scenario, "speed": speed}, "reproduce sizes"
+            )
+            self.say(f"prediction study on `{scenario}` at {speed:g} m/s ...")
+            folder = real_world_folder(self.out, scenario, speed) / "prediction"
+            runs.append(self._prediction(settings, folder))
+        return runs
+
+    def _prediction(self, settings: CaseSettings, folder: Path) -> PredictionRun:
+        result = prediction_study.run_prediction_study(
+            settings, **self.options(folder, progress=False)
         )
-        say(f"prediction study on `{rung}`: {settings.vessel}, {settings.duration:g} s ...")
-        runs[rung] = _prediction(settings, prediction_folder(out, rung), engine, restart)
-    return runs
+        files = prediction_study.write_outputs(folder, result, settings)
+        return PredictionRun(settings, result, files)
 
-
-def run_real_world_prediction(
-    values: dict, out: Path, engine: Engine, *, restart: bool, say: Callable[[str], None]
-) -> list[PredictionRun]:
-    """The prediction study on the real-world presets of :data:`REAL_WORLD_PREDICTION`."""
-    runs = []
-    for scenario, speed in REAL_WORLD_PREDICTION:
-        settings = build_config(
-            CaseSettings, {**values, "real_world": scenario, "speed": speed}, "reproduce sizes"
+    def generalization(self, values: dict) -> tuple[GeneralizationResult, dict[str, Path]]:
+        """The leave-one-vessel-out study (``values``: GeneralizationSettings fields)."""
+        settings = build_config(GeneralizationSettings, values, "reproduce sizes")
+        self.say(
+            f"generalization study: each vessel left out, {settings.cases_per_vessel} cases of "
+            f"{settings.duration:g} s per vessel, budget {settings.budget} ..."
         )
-        say(f"prediction study on `{scenario}` at {speed:g} m/s ...")
-        folder = real_world_folder(out, scenario, speed) / "prediction"
-        runs.append(_prediction(settings, folder, engine, restart))
-    return runs
+        folder = self.out / "generalization"
+        result = run_generalization_study(
+            settings, engine=self.engine, out=folder, restart=self.restart
+        )
+        return result, write_generalization_outputs(folder, result)
 
+    def chase_rungs(self, values: dict) -> dict[str, tuple[list[SweepPoint], Path | None]]:
+        """The chase study (``values``: ChaseStudyConfig fields) against speed on each rung of
+        :data:`CHASE_SPEEDS`; per rung its points and the figure of all speeds (None for a
+        single speed)."""
+        sweeps = {}
+        for rung, speeds in CHASE_SPEEDS.items():
+            config = chase_config(values, rung)
+            folder = self.out if rung == "ideal" else self.out / rung
 
-def _prediction(settings: CaseSettings, folder: Path, engine: Engine, restart: bool):
-    result = prediction_study.run_prediction_study(
-        settings, engine=engine, out=folder, restart=restart
-    )
-    return PredictionRun(settings, result, prediction_study.write_outputs(folder, result, settings))
+            def announce(speed: float, rung: str = rung, config: ChaseStudyConfig = config) -> None:
+                self.say(
+                    f"chase study on `{rung}` at {speed:g} m/s: {config.attempts} attempts x "
+                    f"{len(config.methods)} methods ..."
+                )
+
+            points = run_speed_sweep(
+                config, speeds, folder, engine=self.engine, restart=self.restart,
+                progress=self.progress, announce=announce,
+            )  # fmt: skip
+            figure = write_sweep_outputs(folder, points)["figure"] if len(points) > 1 else None
+            sweeps[rung] = (points, figure)
+        return sweeps
+
+    def real_world_chases(self, values: dict) -> list[RealWorldChase]:
+        """The chase study on each real-world preset of :data:`REAL_WORLD_CHASE` (ideal
+        conditions)."""
+        runs = []
+        for scenario, speed in REAL_WORLD_CHASE:
+            config = build_config(
+                ChaseStudyConfig,
+                merge_values(values, {"chase": {"scenario": scenario, "speed": speed}}),
+                "reproduce sizes",
+            )
+            self.say(
+                f"chase study on `{scenario}` at {speed:g} m/s: {config.attempts} attempts ..."
+            )
+            folder = real_world_folder(self.out, scenario, speed) / "chase"
+            result = run_chase_study(config, **self.options(folder))
+            runs.append(RealWorldChase(scenario, speed, result, write_outputs(folder, result)))
+        return runs
+
+    def vehicles(self, values: dict) -> tuple[VehicleStudyResult, dict[str, Path]]:
+        """The vehicle-interface study (``values``: VehicleStudyConfig fields)."""
+        config = build_config(VehicleStudyConfig, values, "reproduce sizes")
+        self.say(
+            f"vehicle study: {len(config.interfaces)} interfaces x {len(config.response_times)} "
+            f"response times x {len(config.speeds)} speeds, {config.attempts} attempts each ..."
+        )
+        folder = self.out / "vehicles"
+        result = run_vehicle_study(config, **self.options(folder))
+        return result, write_vehicle_outputs(folder, result)
 
 
 def chase_config(values: dict, rung: str) -> ChaseStudyConfig:
@@ -131,81 +218,3 @@ def chase_config(values: dict, rung: str) -> ChaseStudyConfig:
         merge_values(values, chase_values(conditions(rung))),
         "reproduce sizes",
     )
-
-
-def run_chase_rungs(
-    values: dict,
-    out: Path,
-    engine: Engine,
-    *,
-    restart: bool,
-    progress: bool,
-    say: Callable[[str], None],
-) -> dict[str, tuple[list[SweepPoint], Path | None]]:
-    """The chase study against speed on each rung of :data:`CHASE_SPEEDS`; per rung its points
-    and the figure of all speeds (None for a single speed)."""
-    sweeps = {}
-    for rung, speeds in CHASE_SPEEDS.items():
-        config = chase_config(values, rung)
-        folder = out if rung == "ideal" else out / rung
-
-        def announce(speed: float, rung: str = rung, config: ChaseStudyConfig = config) -> None:
-            say(
-                f"chase study on `{rung}` at {speed:g} m/s: {config.attempts} attempts x "
-                f"{len(config.methods)} methods ..."
-            )
-
-        points = run_speed_sweep(
-            config, speeds, folder, engine=engine, restart=restart, progress=progress,
-            announce=announce,
-        )  # fmt: skip
-        figure = write_sweep_outputs(folder, points)["figure"] if len(points) > 1 else None
-        sweeps[rung] = (points, figure)
-    return sweeps
-
-
-def run_real_world_chases(
-    values: dict,
-    out: Path,
-    engine: Engine,
-    *,
-    restart: bool,
-    progress: bool,
-    say: Callable[[str], None],
-) -> list[RealWorldChase]:
-    """The chase study on each real-world preset of :data:`REAL_WORLD_CHASE` (ideal
-    conditions)."""
-    runs = []
-    for scenario, speed in REAL_WORLD_CHASE:
-        config = build_config(
-            ChaseStudyConfig, {**values, "scenario": scenario, "speed": speed}, "reproduce sizes"
-        )
-        say(f"chase study on `{scenario}` at {speed:g} m/s: {config.attempts} attempts ...")
-        folder = real_world_folder(out, scenario, speed) / "chase"
-        result = run_chase_study(
-            config, engine=engine, out=folder, restart=restart, progress=progress
-        )
-        runs.append(RealWorldChase(scenario, speed, result, write_outputs(folder, result)))
-    return runs
-
-
-def run_vehicles(
-    values: dict,
-    out: Path,
-    engine: Engine,
-    *,
-    restart: bool,
-    progress: bool,
-    say: Callable[[str], None],
-) -> tuple[VehicleStudyResult, dict[str, Path]]:
-    """The vehicle-interface study of the size's ``values`` (VehicleStudyConfig fields)."""
-    config = build_config(VehicleStudyConfig, values, "reproduce sizes")
-    say(
-        f"vehicle study: {len(config.interfaces)} interfaces x {len(config.response_times)} "
-        f"response times x {len(config.speeds)} speeds, {config.attempts} attempts each ..."
-    )
-    folder = out / "vehicles"
-    result = run_vehicle_study(
-        config, engine=engine, out=folder, restart=restart, progress=progress
-    )
-    return result, write_vehicle_outputs(folder, result)

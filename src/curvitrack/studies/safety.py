@@ -20,10 +20,12 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, ClassVar, Unpack
 
 import numpy as np
 from pydantic import Field
 
+from curvitrack.errors import InputError
 from curvitrack.io.markdown import markdown_table
 from curvitrack.studies.chase_study import (
     OFF_DECK,
@@ -35,7 +37,7 @@ from curvitrack.studies.chase_study import (
     run_chase_study,
     write_attempts_csv,
 )
-from curvitrack.studies.engine import Engine
+from curvitrack.studies.session import StudyOptions
 from curvitrack.studies.statistics import clopper_pearson_upper
 
 #: the failure outcomes whose rates the campaign bounds (chase_study.classify).
@@ -53,9 +55,11 @@ class SafetyConfig(ChaseStudyConfig):
     """The campaign's one configuration: the chase study's fields, with its own defaults."""
 
     attempts: int = Field(3000, ge=1, description="attempts per method (3000: a 0.1 % bound)")
-    speed: float = Field(
-        4.0, gt=0.0, description="vessel speed [m/s]: the sweep's middle speed (docs/studies.md)"
-    )
+    #: at 4 m/s, the sweep's middle speed (docs/studies.md)
+    chase_defaults: ClassVar[dict[str, Any]] = {
+        **ChaseStudyConfig.chase_defaults,
+        "speed": 4.0,
+    }
     confidence: float = Field(
         0.95, gt=0.0, lt=1.0, description="one-sided confidence of the rate bounds"
     )
@@ -138,26 +142,13 @@ class SafetyResult:
         }
 
 
-def run_safety(
-    config: SafetyConfig,
-    out: str | Path,
-    *,
-    engine: Engine | None = None,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    restart: bool = False,
-    progress: bool = True,
-) -> SafetyResult:
-    """Run (resume) the campaign into ``out``'s study store and reduce it."""
-    study = run_chase_study(
-        config,
-        engine=engine,
-        workers=workers,
-        scheduler=scheduler,
-        out=out,
-        restart=restart,
-        progress=progress,
-    )
+def run_safety(config: SafetyConfig, **options: Unpack[StudyOptions]) -> SafetyResult:
+    """Run (resume) the campaign into the study store of ``options["out"]`` (required: the
+    report names the stored attempts to replay) and reduce it (``options``:
+    :class:`~curvitrack.studies.session.StudyOptions`)."""
+    if options.get("out") is None:
+        raise InputError("a safety campaign needs an output folder (out) for its study store")
+    study = run_chase_study(config, **options)
     methods = {m: method_safety(m, study.records[m], config.confidence) for m in study.records}
     return SafetyResult(config, study, methods)
 
@@ -174,8 +165,8 @@ def safety_markdown(result: SafetyResult, out: str | Path | None = None) -> str:
     from curvitrack.studies.ladder import chase_rung
 
     lines = [
-        f"# Safety campaign: {c.vessel} at {c.speed:g} m/s, conditions {chase_rung(c)} (sea state "
-        f"{c.sea_state}), seed {c.seed}",
+        f"# Safety campaign: {c.chase.vessel} at {c.chase.speed:g} m/s, conditions {chase_rung(c)} "
+        f"(sea state {c.chase.sea_state}), seed {c.seed}",
         "",
     ]
     rates_header = (
@@ -230,7 +221,7 @@ def _failure_lines(result: SafetyResult, out: str | Path | None) -> list[str]:
     ]
     rows = []
     for r in failed:
-        key = attempt_key(result.config.speed, r.index, r.method)
+        key = attempt_key(result.config.chase.speed, r.index, r.method)
         offset = "-" if r.contact_offset is None else f"{r.contact_offset:.2f}"
         command = f"`{replay_command(out, key)}`" if out is not None else key
         rows.append((r.method, r.index, r.outcome, offset, f"{r.landing_time:.2f}", command))

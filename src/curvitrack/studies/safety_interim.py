@@ -57,7 +57,7 @@ def stored_safety(
     with read_store(folder) as (store, stored):
         if study_class(stored, source) is not SafetyConfig:
             raise InputError(f"{folder}: not a safety campaign (study safety writes one)")
-        speed = float(stored["speed"])
+        speed = float(stored["chase"]["speed"])
         stored_counts = store.done_per_method()
         present = list(stored_counts)
         unknown = [m for m in methods or [] if m not in present]

@@ -33,7 +33,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,9 +50,9 @@ from curvitrack.sim.conditions import conditions
 from curvitrack.sim.step_test import measure_response_times
 from curvitrack.sim.vehicle_config import VEHICLE_INTERFACES
 from curvitrack.studies.chase_study import ChaseStudyConfig, check_study, classify
-from curvitrack.studies.engine import Attempt, Engine, engine_for
+from curvitrack.studies.engine import Attempt
 from curvitrack.studies.ladder import chase_values
-from curvitrack.studies.store import open_store
+from curvitrack.studies.session import StudyOptions, study_session
 
 #: the interfaces of the study (the simulated ones; rotorpy is the optional cross-check)
 STUDY_INTERFACES = ("mrs", "velocity-lag", "px4-velocity")
@@ -160,8 +160,8 @@ def build_cells(config: VehicleStudyConfig) -> list[Cell]:
             for speed in config.speeds:
                 values = merge_values(
                     base,
-                    {"speed": speed, "attempts": config.attempts, "seed": config.seed,
-                     "methods": [METHOD], "chase": told},
+                    {"attempts": config.attempts, "seed": config.seed, "methods": [METHOD],
+                     "chase": {**told, "speed": speed}},
                 )  # fmt: skip
                 study = build_config(ChaseStudyConfig, values, source="vehicle study")
                 limits = vehicle_limits(study.chase_config(0.0, METHOD))
@@ -293,17 +293,10 @@ def _run_cell_attempt(cells: list[Cell], position: int, index: int, settle: floa
 
 
 def run_vehicle_study(
-    config: VehicleStudyConfig,
-    *,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    engine: Engine | None = None,
-    out: str | Path | None = None,
-    restart: bool = False,
-    progress: bool = True,
+    config: VehicleStudyConfig, **options: Unpack[StudyOptions]
 ) -> VehicleStudyResult:
-    """Identify each cell's vehicle, then run every attempt on the study engine, stored in
-    ``out``'s study store (resumed; ``restart`` discards it)."""
+    """Identify each cell's vehicle, then run every attempt on the study engine, stored in the
+    study store (``options``: :class:`~curvitrack.studies.session.StudyOptions`; resumed)."""
     start = time.perf_counter()
     cells = build_cells(config)
     for cell in cells:
@@ -322,14 +315,10 @@ def run_vehicle_study(
         for position, cell in enumerate(cells)
         for index in range(config.attempts)
     ]
-    with (
-        engine_for(engine, workers, scheduler) as runner,
-        open_store(out, config.model_dump(mode="json"), restart=restart) as store,
-    ):
-        payloads = runner.run(
-            attempts, store, describe, desc="vehicles", progress=progress, shared=cells,
-            tally=("crashed",),
-        )  # fmt: skip
+    with study_session(config.model_dump(mode="json"), **options) as session:
+        payloads = session.run(
+            attempts, describe, desc="vehicles", shared=cells, tally=("crashed",)
+        )
     per_cell = [payloads[i : i + config.attempts] for i in range(0, len(payloads), config.attempts)]
     summaries = [summarise(cell, chunk) for cell, chunk in zip(cells, per_cell, strict=True)]
     return VehicleStudyResult(config, summaries, time.perf_counter() - start)
