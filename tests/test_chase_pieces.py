@@ -21,6 +21,7 @@ from curvitrack.sim.chase_log import ChaseLog, RunSummary
 from curvitrack.sim.chase_world import ChaseWorld
 from curvitrack.sim.sensor_suite import Schedule, SensorSuite
 from curvitrack.sim.uav_simulator import UAVSimulator
+from curvitrack.sim.vehicle import VehicleStart
 
 FOLLOWING = ChaseConfig(scenario="straight", uav_start="following", sea_state="moderate")
 
@@ -34,8 +35,8 @@ def place_uav(world: ChaseWorld, offset_body_y: float, gear_above_deck: float, v
     y = s.y + offset_body_y * math.cos(heading)
     z = world.deck.z + m.gear_height + gear_above_deck
     velocity = (*world.vessel.velocity_world, vz)
-    world.uav = UAVSimulator(world.config.uav, world.config.mpc.constraints, (x, y, z), heading,
-                             velocity)  # fmt: skip
+    start = VehicleStart.at((x, y, z), heading, velocity)
+    world.uav = UAVSimulator(world.config.uav, world.config.mpc.constraints, start)
 
 
 def test_the_world_starts_following_and_advances_on_its_clock():
@@ -72,8 +73,8 @@ def test_gear_in_the_water_beside_the_deck_is_a_crash():
     water = world.water_elevation(*world.uav_state.position[:2])
     m = FOLLOWING.mission
     x, y, _ = world.uav_state.position
-    world.uav = UAVSimulator(FOLLOWING.uav, FOLLOWING.mpc.constraints,
-                             (x, y, water + m.gear_height - 0.01), s.heading)  # fmt: skip
+    start = VehicleStart.at((x, y, water + m.gear_height - 0.01), s.heading)
+    world.uav = UAVSimulator(FOLLOWING.uav, FOLLOWING.mpc.constraints, start)
     contact = world.contact()
     assert contact.kind == "crash" and not contact.success
     assert contact.offset == pytest.approx(5.0, abs=1e-9)

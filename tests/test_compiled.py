@@ -20,7 +20,8 @@ import curvitrack
 _FLIGHT = """
 import json
 from curvitrack.sim.uav_simulator import UAVSimulator
-sim = UAVSimulator(initial_position=(0.0, 0.0, 5.0), initial_velocity=(2.0, 0.0, 0.0))
+from curvitrack.sim.vehicle import VehicleStart
+sim = UAVSimulator(start=VehicleStart.at(position=(0.0, 0.0, 5.0), velocity=(2.0, 0.0, 0.0)))
 for k in range(40):
     t = 0.05 * k
     sim.command(t, (3.0, 1.0 - 0.05 * k, 0.5), 0.3)

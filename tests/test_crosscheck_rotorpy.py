@@ -27,6 +27,7 @@ from curvitrack.sim.chase_config import ChaseConfig, vehicle_limits
 from curvitrack.sim.quadrotor_config import QuadrotorConfig, UAVSimConfig
 from curvitrack.sim.rotorpy_config import ROTORPY_GRAVITY, RotorpyConfig, rotorpy_parameters
 from curvitrack.sim.rotorpy_vehicle import INSTALL_HINT, RotorpyVehicle
+from curvitrack.sim.vehicle import VehicleStart
 
 #: the autopilot's command period in the chase [s] (control_rate 20 Hz)
 TICK = 0.05
@@ -130,7 +131,7 @@ def test_missing_rotorpy_skips_locally_and_fails_in_ci(monkeypatch):
 
 # ----------------------------------------------------------------- the vehicle (rotorpy)
 def test_it_hovers_where_it_starts(rotorpy):
-    vehicle = RotorpyVehicle(initial_position=(1.0, 2.0, 5.0), initial_heading=2.5)
+    vehicle = RotorpyVehicle(start=VehicleStart.at(position=(1.0, 2.0, 5.0), heading=2.5))
     vehicle.advance(3.0)
     assert vehicle.time == 3.0
     np.testing.assert_allclose(vehicle.position, [1.0, 2.0, 5.0], atol=1e-3)
@@ -143,7 +144,7 @@ def test_it_hovers_where_it_starts(rotorpy):
 
 @pytest.mark.parametrize("axis", [0, 2])
 def test_the_velocity_mode_follows_a_velocity_step_without_steady_error(rotorpy, axis):
-    vehicle = RotorpyVehicle(initial_position=(0.0, 0.0, 10.0))
+    vehicle = RotorpyVehicle(start=VehicleStart.at(position=(0.0, 0.0, 10.0)))
     step = np.zeros(3)
     step[axis] = 1.0
     states = np.array(fly(vehicle, 6.0, lambda t: (step, 0.0, None)))
@@ -186,7 +187,7 @@ def test_the_told_response_is_the_fit_of_the_step_test(rotorpy):
 
 def test_the_frames_are_ours(rotorpy):
     # a command north (+y) tilts body z toward +y; a positive heading rate turns CCW (ENU, FLU)
-    vehicle = RotorpyVehicle(initial_position=(0.0, 0.0, 10.0))
+    vehicle = RotorpyVehicle(start=VehicleStart.at(position=(0.0, 0.0, 10.0)))
     fly(vehicle, 0.3, lambda t: ((0.0, 2.0, 0.0), 0.2, None))
     assert vehicle.rotation[1, 2] > 0.05 and vehicle.velocity[1] > 0.1
     state = vehicle.mpc_state()
@@ -210,7 +211,7 @@ def circle(t: float, radius: float = 10.0, speed: float = 3.0) -> PlanSample:
 def test_a_full_state_reference_is_tracked_between_commands(rotorpy):
     start = circle(0.0)
     vehicle = RotorpyVehicle(
-        config=FULL_STATE, initial_position=start.position, initial_velocity=start.velocity
+        config=FULL_STATE, start=VehicleStart.at(position=start.position, velocity=start.velocity)
     )
     states = np.array(fly(vehicle, 2.0 * math.pi * 10.0 / 3.0, lambda t: ((0, 0, 0), 0, circle(t))))
     times = TICK * np.arange(1, len(states) + 1)
@@ -251,7 +252,9 @@ def test_between_commands_the_full_state_reference_is_extrapolated(rotorpy):
 
 
 def test_the_velocity_reference_integrates_the_command_from_where_the_vehicle_is(rotorpy):
-    vehicle = RotorpyVehicle(initial_position=(0.0, 0.0, 10.0), initial_velocity=(1.0, 0.0, 0.0))
+    vehicle = RotorpyVehicle(
+        start=VehicleStart.at(position=(0.0, 0.0, 10.0), velocity=(1.0, 0.0, 0.0))
+    )
     vehicle.advance(1.0)  # no command yet: it holds its start, moving at 1 m/s
     here, heading = vehicle.position, vehicle.mpc_state()[S.HEADING]
     plan = PlanSample(1.0, np.array([50.0, 0.0, 3.0]), np.array([0.0, 5.0, 0.0]), np.ones(3),
@@ -268,8 +271,8 @@ def test_the_velocity_reference_integrates_the_command_from_where_the_vehicle_is
 
 
 def test_bad_input_is_an_error_naming_it(rotorpy):
-    with pytest.raises(InputError, match="initial_position"):
-        RotorpyVehicle(initial_position=(0.0, math.nan, 0.0))
+    with pytest.raises(InputError, match=r"start\.position"):
+        RotorpyVehicle(start=VehicleStart.at(position=(0.0, math.nan, 0.0)))
     vehicle = RotorpyVehicle()
     with pytest.raises(InputError, match=r"velocity\[2\]"):
         vehicle.command(0.0, (0.0, 0.0, math.inf), 0.0)

@@ -22,6 +22,7 @@ from curvitrack.sim.quadrotor_config import (
 )
 from curvitrack.sim.rangefinder import Rangefinder
 from curvitrack.sim.uav_simulator import UAVSimulator
+from curvitrack.sim.vehicle import VehicleStart
 
 MPC_DT = 0.05  # [s] reference period of these tests: the MPC's 20 Hz minimum (paper)
 
@@ -116,7 +117,7 @@ def test_rest_on_surface_moves_with_it():
 
 def test_hover_holds_position_at_hover_thrust():
     config = UAVSimConfig()
-    sim = UAVSimulator(config, initial_position=(1.0, -2.0, 5.0), initial_heading=0.7)
+    sim = UAVSimulator(config, start=VehicleStart.at(position=(1.0, -2.0, 5.0), heading=0.7))
     positions = fly(sim, 5.0, None, lambda s: s.state.position)
     assert sim.inner_loop.hovering(sim.time)
     assert np.abs(positions - (1.0, -2.0, 5.0)).max() < 0.02
@@ -128,7 +129,7 @@ def test_hover_holds_position_at_hover_thrust():
 def test_hover_with_mass_error_converges_by_integral_action():
     heavy = QuadrotorConfig(mass=3.9)  # plant 8% heavier than the controller's 3.6 kg model
     config = UAVSimConfig()
-    sim = UAVSimulator(config, initial_position=(0, 0, 5))
+    sim = UAVSimulator(config, start=VehicleStart.at(position=(0, 0, 5)))
     sim.quadrotor = Quadrotor(heavy, position=(0, 0, 5))
     z = fly(sim, 20.0, None, lambda s: s.state.position[2])
     assert z.min() > 4.8  # the sag stays bounded
@@ -138,7 +139,7 @@ def test_hover_with_mass_error_converges_by_integral_action():
 
 def test_velocity_step_respects_the_constraint_set():
     limits = constraint_set("medium")  # horizontal 4 m/s, 2 m/s^2, 40 m/s^3
-    sim = UAVSimulator(UAVSimConfig(), limits, initial_position=(0, 0, 5))
+    sim = UAVSimulator(UAVSimConfig(), limits, start=VehicleStart.at(position=(0, 0, 5)))
     plant_dt = sim.config.plant_dt
 
     def record(s):
@@ -170,7 +171,9 @@ def test_velocity_step_respects_the_constraint_set():
     # its own acceleration exceeds the reference's limit only by the feedback on the tracking lag
     assert acc.max() < 1.6 * limits.horizontal.acceleration
     # the plant step is converged: half the step gives the same response within 1 cm/s
-    fine = UAVSimulator(UAVSimConfig(plant_dt=plant_dt / 2), limits, initial_position=(0, 0, 5))
+    fine = UAVSimulator(
+        UAVSimConfig(plant_dt=plant_dt / 2), limits, start=VehicleStart.at(position=(0, 0, 5))
+    )
     vx_fine = fly(fine, 6.0, lambda t: ((1.0, 0.0, 0.0), 0.0), lambda s: s.state.velocity[0])
     assert np.abs(vx_fine - vx).max() < 0.01
 
@@ -178,7 +181,7 @@ def test_velocity_step_respects_the_constraint_set():
 def test_circle_is_tracked_with_bounded_error():
     radius, speed = 5.0, 2.0
     omega = speed / radius
-    sim = UAVSimulator(initial_position=(radius, 0.0, 5.0), initial_heading=math.pi / 2)
+    sim = UAVSimulator(start=VehicleStart.at(position=(radius, 0.0, 5.0), heading=math.pi / 2))
 
     def reference(t):
         return (-speed * math.sin(omega * t), speed * math.cos(omega * t), 0.0), omega
@@ -207,7 +210,9 @@ def test_circle_is_tracked_with_bounded_error():
 
 def test_heading_rate_reference_turns_the_yaw_across_pi():
     limits = constraint_set("fast")
-    sim = UAVSimulator(UAVSimConfig(), limits, initial_position=(0, 0, 5), initial_heading=2.5)
+    sim = UAVSimulator(
+        UAVSimConfig(), limits, start=VehicleStart.at(position=(0, 0, 5), heading=2.5)
+    )
     rows = fly(
         sim,
         3.0,
@@ -230,7 +235,7 @@ def test_heading_rate_reference_turns_the_yaw_across_pi():
 
 def test_hover_after_reference_timeout():
     limits = constraint_set("medium")
-    sim = UAVSimulator(UAVSimConfig(), limits, initial_position=(0, 0, 5))
+    sim = UAVSimulator(UAVSimConfig(), limits, start=VehicleStart.at(position=(0, 0, 5)))
     fly(sim, 3.0, lambda t: ((2.0, 0.0, 0.0), 0.0))
     last = sim.time - MPC_DT
     assert not sim.inner_loop.hovering(last + 0.5)
@@ -262,7 +267,7 @@ def test_thrust_and_tilt_limits_hold():
         quadrotor=QuadrotorConfig(max_motor_thrust=12.0),  # thrust-to-weight 1.36
         controller=ControllerConfig(max_tilt=max_tilt),
     )
-    sim = UAVSimulator(config, constraint_set("fast"), initial_position=(0, 0, 5))
+    sim = UAVSimulator(config, constraint_set("fast"), start=VehicleStart.at(position=(0, 0, 5)))
     quad = config.quadrotor
     plant, loop, dt = sim.quadrotor, sim.inner_loop, config.plant_dt
     motors, tilts, rows = [], [], []
@@ -319,8 +324,8 @@ def test_inner_loop_rejects_bad_references():
 
 
 def test_update_from_state_snapshot_matches_fast_path():
-    sim_a = UAVSimulator(initial_position=(0, 0, 5))
-    sim_b = UAVSimulator(initial_position=(0, 0, 5))
+    sim_a = UAVSimulator(start=VehicleStart.at(position=(0, 0, 5)))
+    sim_b = UAVSimulator(start=VehicleStart.at(position=(0, 0, 5)))
     for sim in (sim_a, sim_b):
         sim.command(0.0, (1.0, 0.5, 0.2), 0.3)
     dt = sim_b.config.plant_dt

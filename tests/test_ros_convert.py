@@ -15,6 +15,7 @@ from curvitrack.geometry import quaternion_from_euler_zyx
 from curvitrack.io.ros_messages import odometry_fields
 from curvitrack.ros.convert import OdometryState, deck_measurement
 from curvitrack.sim.uav_simulator import UAVSimulator
+from curvitrack.sim.vehicle import VehicleStart
 
 
 def _stamp(t):
@@ -43,7 +44,7 @@ def _odometry(t, quad):
 def test_odometry_gives_the_mpc_state_of_the_simulated_uav():
     """Position, velocity, heading and heading rate as the simulator's own MPC state; the
     acceleration is the difference of the last two velocities."""
-    uav = UAVSimulator(initial_position=(1.0, 2.0, 3.0), initial_heading=3.0)
+    uav = UAVSimulator(start=VehicleStart.at(position=(1.0, 2.0, 3.0), heading=3.0))
     odometry, previous = OdometryState(), None
     for k in range(1, 80):
         uav.command(0.0, (2.0, -1.0, 0.5), 0.4)  # a turning climb: tilt, heading through pi

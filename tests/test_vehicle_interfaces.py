@@ -26,6 +26,7 @@ from curvitrack.sim.step_test import (
 )
 from curvitrack.sim.uav_kernels import LOOP_INTEGRAL
 from curvitrack.sim.uav_simulator import UAVSimulator
+from curvitrack.sim.vehicle import VehicleStart
 from curvitrack.sim.vehicle_config import Px4VelocityConfig, VelocityLagConfig
 from curvitrack.sim.vehicles import make_vehicle
 from curvitrack.sim.velocity_lag import VelocityLagVehicle
@@ -47,7 +48,7 @@ def lag_response(t: np.ndarray, amplitude: float, tau: float, delay: float):
 
 # ----------------------------------------------------------------- velocity-lag
 def test_the_velocity_lag_step_response_is_the_exact_first_order_lag_behind_the_delay():
-    uav = VelocityLagVehicle(LAG, G, (1.0, 2.0, 3.0))
+    uav = VelocityLagVehicle(LAG, G, VehicleStart.at((1.0, 2.0, 3.0)))
     command = np.array([2.0, -1.0, 0.5])
     uav.command(0.0, command, 0.4)
     taus = np.array([0.4, 0.4, 0.2])
@@ -93,7 +94,7 @@ def test_the_velocity_lag_command_in_force_is_the_latest_issued_a_delay_earlier(
 
 
 def test_the_velocity_lag_vehicle_tilts_like_a_multirotor_and_keeps_its_velocity_before_a_command():
-    uav = VelocityLagVehicle(LAG, G, heading=1.0, velocity=(3.0, 0.0, 0.0))
+    uav = VelocityLagVehicle(LAG, G, start=VehicleStart.at(heading=1.0, velocity=(3.0, 0.0, 0.0)))
     uav.advance(0.5)  # no command yet: steady flight
     np.testing.assert_array_equal(uav.velocity, [3.0, 0.0, 0.0])
     uav.command(0.5, (0.0, 2.0, 0.0), 0.0)
@@ -120,7 +121,7 @@ def test_the_velocity_lag_vehicle_rejects_bad_commands():
 
 # ----------------------------------------------------------------- px4-velocity
 def fly_px4(command, duration: float, config: Px4VelocityConfig | None = None, dt: float = 0.02):
-    uav = Px4VelocityVehicle(config, position=(0.0, 0.0, 50.0))
+    uav = Px4VelocityVehicle(config, start=VehicleStart.at(position=(0.0, 0.0, 50.0)))
     t, rows = 0.0, []
     while t < duration - 1e-9:
         uav.command(t, command(t), 0.0)
@@ -154,7 +155,7 @@ def test_px4_respects_the_tilt_limit():
 
 
 def test_px4_does_not_wind_up_its_integral_while_the_tilt_limit_cuts_the_thrust():
-    uav = Px4VelocityVehicle(position=(0.0, 0.0, 50.0))
+    uav = Px4VelocityVehicle(start=VehicleStart.at(position=(0.0, 0.0, 50.0)))
     uav.command(0.0, (12.0, 0.0, 0.0), 0.0)
     uav.advance(0.6)  # the tilt limit cuts the acceleration all along: the x error is > 6 m/s
     assert uav.velocity[0] < 6.0
@@ -199,7 +200,8 @@ def test_px4_clips_the_setpoint_to_its_velocity_limits():
 def test_mrs_is_the_uav_simulator_unchanged():
     config = ChaseConfig()
     made = make_vehicle(config, (0.0, 0.0, 5.0), 0.3, (1.0, 0.0, 0.0))
-    plain = UAVSimulator(config.uav, config.mpc.constraints, (0.0, 0.0, 5.0), 0.3, (1.0, 0.0, 0.0))
+    start = VehicleStart.at((0.0, 0.0, 5.0), 0.3, (1.0, 0.0, 0.0))
+    plain = UAVSimulator(config.uav, config.mpc.constraints, start)
     assert type(made) is UAVSimulator
     for k in range(40):
         for uav in (made, plain):

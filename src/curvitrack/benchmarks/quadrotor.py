@@ -15,6 +15,7 @@ import math
 import click
 
 from curvitrack.benchmarks.timing import time_call
+from curvitrack.sim.vehicle import VehicleStart
 
 CLOSED_LOOP_BUDGET_MS = 1000.0 / 20.0  # [ms per simulated s] at the target real-time factor 20
 CIRCLE_RADIUS = 5.0  # [m] the test circle of docs/quadrotor.md
@@ -76,7 +77,7 @@ def quadrotor(
     steps = max(1, round(duration / period))
 
     def flight() -> None:
-        sim = UAVSimulator(config, limits, (CIRCLE_RADIUS, 0.0, 5.0), math.pi / 2)
+        sim = UAVSimulator(config, limits, VehicleStart.at((CIRCLE_RADIUS, 0.0, 5.0), math.pi / 2))
         for k in range(steps):
             t = k * period
             sim.command(

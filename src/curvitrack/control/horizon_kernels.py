@@ -191,18 +191,26 @@ def plan_violation(
                 (v + lag * a, speed[axis]),
                 (a + lag * next_jerk, acceleration[axis]),
             ):
-                excess = abs(value) - bound
-                if not excess <= worst:
-                    if math.isnan(excess) or math.isinf(excess):
-                        return math.nan
-                    worst = excess
+                worst = _worse_excess(worst, abs(value) - bound)
+                if math.isnan(worst):
+                    return math.nan
     for k in range(n_inputs):
         for axis in range(inputs.shape[1]):
-            excess = abs(inputs[k, axis]) - jerk[axis]
-            if not excess <= worst:
-                if math.isnan(excess) or math.isinf(excess):
-                    return math.nan
-                worst = excess
+            worst = _worse_excess(worst, abs(inputs[k, axis]) - jerk[axis])
+            if math.isnan(worst):
+                return math.nan
+    return worst
+
+
+@compiled
+def _worse_excess(worst: float, excess: float) -> float:
+    """The larger of the largest excess so far ``worst`` and a new one ``excess`` (an entry's
+    magnitude minus its bound, in the entry's unit), or NaN when ``excess`` is not finite and
+    not below ``worst`` (:func:`plan_violation`)."""
+    if not excess <= worst:
+        if math.isnan(excess) or math.isinf(excess):
+            return math.nan
+        return excess
     return worst
 
 

@@ -13,9 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from curvitrack.configbase import require_finite
 from curvitrack.control.uav_model import ACCELERATION, N_STATES, POSITION, VELOCITY
-from curvitrack.errors import InputError
 from curvitrack.sim.quadrotor import Quadrotor, QuadrotorState
 from curvitrack.sim.uav_kernels import (
     STATE_ACCELERATION,
@@ -27,6 +25,7 @@ from curvitrack.sim.uav_kernels import (
     STATE_VELOCITY,
     heading_of,
 )
+from curvitrack.sim.vehicle_inputs import checked_until
 
 #: the plant state's entries in the MPC's layout; the heading's place is filled by heading_of
 _MPC_STATE_FROM_PLANT = np.empty(N_STATES, dtype=np.intp)
@@ -85,7 +84,4 @@ class PlantVehicle:
     def checked_until(self, until_t: float) -> float:
         """``until_t`` [s] as a float, checked for an :meth:`advance`: finite, not before
         :attr:`time` (InputError otherwise)."""
-        until = require_finite("until_t", until_t)
-        if until < self.quadrotor.time - 1e-12:
-            raise InputError(f"until_t {until} s is before the simulated time {self.time} s")
-        return until
+        return checked_until(until_t, self.quadrotor.time, 1e-12)

@@ -55,6 +55,7 @@ from curvitrack.sim.uav_kernels import (
     advance_px4,
     as_record,
 )
+from curvitrack.sim.vehicle import VehicleStart
 from curvitrack.sim.vehicle_config import Px4VelocityConfig
 
 
@@ -64,9 +65,7 @@ class Px4VelocityVehicle(PlantVehicle):
     Args:
         px4: the velocity controller's parameters (PX4's defaults).
         uav: the plant, the attitude stage's gains and limits, the rate loop, ``plant_dt``.
-        position: initial position [m] (3,), world ENU; the UAV starts level at hover thrust.
-        heading: initial heading [rad] (the first yaw setpoint).
-        velocity: initial velocity [m/s] (3,).
+        start: where it starts (at hover thrust; its heading the first yaw setpoint).
 
     Raises:
         InputError: the controller's period is shorter than the plant step.
@@ -76,9 +75,7 @@ class Px4VelocityVehicle(PlantVehicle):
         self,
         px4: Px4VelocityConfig | None = None,
         uav: UAVSimConfig | None = None,
-        position: ArrayLike = (0.0, 0.0, 0.0),
-        heading: float = 0.0,
-        velocity: ArrayLike = (0.0, 0.0, 0.0),
+        start: VehicleStart | None = None,
     ) -> None:
         self.px4 = px4 or Px4VelocityConfig()
         self.config = uav or UAVSimConfig()
@@ -89,7 +86,8 @@ class Px4VelocityVehicle(PlantVehicle):
                 f"uav.plant_dt {self.config.plant_dt:g} s"
             )
         q, c = self.config.quadrotor, self.config.controller
-        self.quadrotor = Quadrotor(q, position, heading, velocity)
+        at = start or VehicleStart()
+        self.quadrotor = Quadrotor(q, at.position, at.heading, at.velocity)
         self.parameters = Px4LoopParameters(
             Px4Parameters.of(self.px4, q),
             ControllerParameters.of(c, q),

@@ -67,6 +67,8 @@ from curvitrack.errors import InputError
 from curvitrack.geometry import wrap_to_pi
 from curvitrack.sim.quadrotor_config import UAVSimConfig
 from curvitrack.sim.rotorpy_config import RotorpyConfig, rotorpy_parameters
+from curvitrack.sim.vehicle import VehicleStart
+from curvitrack.sim.vehicle_inputs import checked_command, checked_until
 
 #: how to get rotorpy
 INSTALL_HINT = "pip install 'curvitrack[crosscheck]'"
@@ -144,34 +146,27 @@ class RotorpyVehicle:
         uav: our plant and controller configs, whose numbers rotorpy gets
             (:func:`~curvitrack.sim.rotorpy_config.rotorpy_parameters`; default: T650 class).
         config: the rotorpy settings (the reference mode, top rotor speed, step).
-        initial_position: [m] (3,), world ENU; the UAV starts level, rotors at hover speed.
-        initial_heading: [rad].
-        initial_velocity: [m/s] (3,), world ENU.
+        start: where it starts (level, rotors at hover speed).
 
     Raises:
-        InputError: rotorpy is not installed; a start value is not finite or has a wrong shape.
+        InputError: rotorpy is not installed.
     """
 
     def __init__(
         self,
         uav: UAVSimConfig | None = None,
         config: RotorpyConfig | None = None,
-        *,
-        initial_position: ArrayLike = (0.0, 0.0, 0.0),
-        initial_heading: float = 0.0,
-        initial_velocity: ArrayLike = (0.0, 0.0, 0.0),
+        start: VehicleStart | None = None,
     ) -> None:
         multirotor_class, controller_class = _rotorpy_classes()
         self.config = config or RotorpyConfig()
         self.parameters = rotorpy_parameters(uav, self.config)
         p = self.parameters
-        position = as_finite("initial_position", initial_position, (3,)).copy()
-        velocity = as_finite("initial_velocity", initial_velocity, (3,)).copy()
-        heading = require_finite("initial_heading", initial_heading)
+        at = start or VehicleStart()
         self._state: dict[str, NDArray[np.float64]] = {
-            "x": position,
-            "v": velocity,
-            "q": Rotation.from_euler("z", heading).as_quat(),  # (x, y, z, w)
+            "x": at.position.copy(),
+            "v": at.velocity.copy(),
+            "q": Rotation.from_euler("z", at.heading).as_quat(),  # (x, y, z, w)
             "w": np.zeros(3),
             "wind": np.zeros(3),
             "rotor_speeds": np.full(len(p.rotor_positions), p.hover_rotor_speed),
@@ -186,11 +181,13 @@ class RotorpyVehicle:
         self._controller.kd_pos = p.velocity_gains.copy()
         self._time = 0.0
         self._command_time = -math.inf
-        self._heading = heading
+        self._heading = at.heading
         self._heading_rate = 0.0
         self._heading_acceleration = 0.0
         self._acceleration = np.zeros(3)
-        self._anchor = PlanSample(0.0, position.copy(), velocity.copy(), np.zeros(3), heading, 0.0)
+        self._anchor = PlanSample(
+            0.0, at.position.copy(), at.velocity.copy(), np.zeros(3), at.heading, 0.0
+        )
 
     # ----------------------------------------------------------------- the protocol
     @property
@@ -243,11 +240,7 @@ class RotorpyVehicle:
             InputError: a value that is not finite, a wrong shape, or ``t`` before the previous
                 command's time.
         """
-        time = require_finite("t", t)
-        if time < self._command_time:
-            raise InputError(f"command time {time} s is before the previous {self._command_time} s")
-        target = as_finite("velocity", velocity, (3,)).copy()
-        rate = require_finite("heading_rate", heading_rate)
+        time, target, rate = checked_command(t, self._command_time, velocity, heading_rate)
         sample = None if reference is None else _checked_sample(reference)
         if sample is not None and self.config.reference == "full-state":
             self._anchor = sample
@@ -272,9 +265,7 @@ class RotorpyVehicle:
             InputError: ``until_t`` is not finite or before :attr:`time`; rotorpy's state stops
                 being finite (the vehicle keeps the last finite state).
         """
-        until_t = require_finite("until_t", until_t)
-        if until_t < self._time - _STEP_TOLERANCE:
-            raise InputError(f"until_t {until_t} s is before the simulated time {self._time} s")
+        until_t = checked_until(until_t, self._time, _STEP_TOLERANCE)
         step = self.config.step
         while until_t - self._time > _STEP_TOLERANCE * step:
             remaining = until_t - self._time

@@ -19,6 +19,7 @@ calls (docs/simulator.md, "Speed").
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -605,6 +606,29 @@ def control_due(loop: NDArray[np.float64], t: float, period: float) -> tuple[flo
 
 
 @compiled
+def hold_attitude_command(
+    loop: NDArray[np.float64], t: float, thrust: float, wx: float, wy: float, wz: float
+) -> None:
+    """Store a controller run's output at ``t`` [s] in the ``LOOP_*`` slots of ``loop``: the
+    collective thrust [N] and the body-rate command (wx, wy, wz) [rad/s], held by the rate
+    loop and mixer until the controller's next run (:func:`held_rotor_commands`)."""
+    w = LOOP_RATE_COMMAND
+    loop[LOOP_THRUST], loop[w], loop[w + 1], loop[w + 2] = thrust, wx, wy, wz
+    loop[LOOP_LAST_CONTROL] = t
+
+
+@compiled
+def held_rotor_commands(
+    loop: NDArray[np.float64], mixer: MixerParameters, body_rates: NDArray[np.float64]
+) -> tuple[float, float, float, float]:
+    """Rotor thrust commands [N] of the rate loop and mixer (:func:`mix_rotors`) for the thrust
+    and body-rate command held in ``loop`` (:func:`hold_attitude_command`) and the measured
+    body rates (3,) [rad/s]; every plant step."""
+    w = LOOP_RATE_COMMAND
+    return mix_rotors(mixer, loop[LOOP_THRUST], loop[w], loop[w + 1], loop[w + 2], body_rates)
+
+
+@compiled
 def inner_loop_update(
     loop: NDArray[np.float64], reference: NDArray[np.float64], c: InnerLoopParameters,
     t: float, position: NDArray[np.float64], velocity: NDArray[np.float64],
@@ -635,17 +659,15 @@ def inner_loop_update(
         thrust, wx, wy, wz = se3_control(
             integral, c.controller, dt, reference, position, velocity, rotation
         )
-        w = LOOP_RATE_COMMAND
-        loop[LOOP_THRUST], loop[w], loop[w + 1], loop[w + 2] = thrust, wx, wy, wz
-        loop[LOOP_LAST_CONTROL] = t
-    w = LOOP_RATE_COMMAND
-    return mix_rotors(c.mixer, loop[LOOP_THRUST], loop[w], loop[w + 1], loop[w + 2], body_rates)
+        hold_attitude_command(loop, t, thrust, wx, wy, wz)
+    return held_rotor_commands(loop, c.mixer, body_rates)
 
 
 @compiled
 def _plant_and_loop_step(
-    plant: NDArray[np.float64], plant_parameters: PlantParameters, loop: NDArray[np.float64],
-    reference: NDArray[np.float64], loop_parameters: InnerLoopParameters, dt: float,
+    plant: NDArray[np.float64], dt: float, plant_parameters: PlantParameters,
+    loop: NDArray[np.float64], reference: NDArray[np.float64],
+    loop_parameters: InnerLoopParameters,
 ) -> bool:  # fmt: skip
     """One plant step of ``dt`` [s] with the inner loop's commands; False (nothing stepped) when
     a command is not finite."""
@@ -670,6 +692,40 @@ def checked_plant_step(
     return True
 
 
+def plant_advancer(step: Callable[..., bool]) -> Callable[..., bool]:
+    """The compiled loop ``advance(plant, dt, until_t, arguments) -> bool`` that steps the plant
+    state ``plant`` with its controller until ``until_t`` [s]: whole steps of ``dt`` [s], then a
+    last shorter one (over 1e-9 s) that lands on it exactly; False (the plant stops before that
+    step) when ``step`` returns False.
+
+    ``step(plant, h, *arguments)`` is one compiled plant step of h [s] with the controller's
+    commands (``arguments``: its parameter records and state arrays). It is bound here, not
+    passed at each call: numba then compiles it into the loop as a direct call, and the loop
+    stays cacheable (a compiled function passed as an argument is a pointer to a Python object,
+    which numba does not write to its on-disk cache).
+    """
+
+    def advance(
+        plant: NDArray[np.float64], dt: float, until_t: float, arguments: tuple[Any, ...]
+    ) -> bool:
+        steps = math.floor((until_t - plant[STATE_TIME]) / dt + 1e-9)
+        for _ in range(steps):
+            if not step(plant, dt, *arguments):
+                return False
+        rest = until_t - plant[STATE_TIME]
+        if rest > 1e-9:
+            if not step(plant, rest, *arguments):
+                return False
+        plant[STATE_TIME] = max(plant[STATE_TIME], until_t)
+        return True
+
+    return compiled(advance)
+
+
+#: :func:`plant_advancer` of the plant under the MRS-like inner loop
+_advance_with_inner_loop = plant_advancer(_plant_and_loop_step)
+
+
 @compiled
 def advance_uav(
     plant: NDArray[np.float64], plant_record: NDArray[np.void], loop: NDArray[np.float64],
@@ -682,19 +738,8 @@ def advance_uav(
     :class:`InnerLoopParameters`): the kernels read their fields by name as from the tuples,
     and numba checks an array's type at a call from Python in a fraction of a tuple's time.
     """
-    plant_parameters, loop_parameters = plant_record[0], loop_record[0]
-    steps = math.floor((until_t - plant[STATE_TIME]) / dt + 1e-9)
-    for _ in range(steps):
-        if not _plant_and_loop_step(plant, plant_parameters, loop, reference, loop_parameters, dt):
-            return False
-    rest = until_t - plant[STATE_TIME]
-    if rest > 1e-9:
-        if not _plant_and_loop_step(
-            plant, plant_parameters, loop, reference, loop_parameters, rest
-        ):
-            return False
-    plant[STATE_TIME] = max(plant[STATE_TIME], until_t)
-    return True
+    arguments = (plant_record[0], loop, reference, loop_record[0])
+    return _advance_with_inner_loop(plant, dt, until_t, arguments)
 
 
 @compiled
@@ -784,17 +829,14 @@ def px4_update(
         thrust, wx, wy, wz = attitude_control(
             c.controller, fx, fy, fz, False, 0.0, 0.0, 0.0, loop[PX4_YAW_SETPOINT], rate, rotation
         )
-        w = LOOP_RATE_COMMAND
-        loop[LOOP_THRUST], loop[w], loop[w + 1], loop[w + 2] = thrust, wx, wy, wz
-        loop[LOOP_LAST_CONTROL] = t
-    w = LOOP_RATE_COMMAND
-    return mix_rotors(c.mixer, loop[LOOP_THRUST], loop[w], loop[w + 1], loop[w + 2], body_rates)
+        hold_attitude_command(loop, t, thrust, wx, wy, wz)
+    return held_rotor_commands(loop, c.mixer, body_rates)
 
 
 @compiled
 def _plant_and_px4_step(
-    plant: NDArray[np.float64], plant_parameters: PlantParameters, loop: NDArray[np.float64],
-    loop_parameters: Px4LoopParameters, dt: float,
+    plant: NDArray[np.float64], dt: float, plant_parameters: PlantParameters,
+    loop: NDArray[np.float64], loop_parameters: Px4LoopParameters,
 ) -> bool:  # fmt: skip
     """One plant step of ``dt`` [s] with the PX4-style loop's commands; False (nothing stepped)
     when a command is not finite."""
@@ -806,6 +848,10 @@ def _plant_and_px4_step(
     return checked_plant_step(plant, plant_parameters, dt, f1, f2, f3, f4)
 
 
+#: :func:`plant_advancer` of the plant under the PX4-style velocity loop
+_advance_with_px4 = plant_advancer(_plant_and_px4_step)
+
+
 @compiled
 def advance_px4(
     plant: NDArray[np.float64], plant_record: NDArray[np.void], loop: NDArray[np.float64],
@@ -813,14 +859,5 @@ def advance_px4(
 ) -> bool:  # fmt: skip
     """:func:`advance_uav` for the PX4-style loop (parameters: the (1,) records of
     :class:`PlantParameters` and :class:`Px4LoopParameters`)."""
-    plant_parameters, loop_parameters = plant_record[0], loop_record[0]
-    steps = math.floor((until_t - plant[STATE_TIME]) / dt + 1e-9)
-    for _ in range(steps):
-        if not _plant_and_px4_step(plant, plant_parameters, loop, loop_parameters, dt):
-            return False
-    rest = until_t - plant[STATE_TIME]
-    if rest > 1e-9:
-        if not _plant_and_px4_step(plant, plant_parameters, loop, loop_parameters, rest):
-            return False
-    plant[STATE_TIME] = max(plant[STATE_TIME], until_t)
-    return True
+    arguments = (plant_record[0], loop, loop_record[0])
+    return _advance_with_px4(plant, dt, until_t, arguments)

@@ -21,6 +21,7 @@ from curvitrack.sim.plant_vehicle import PlantVehicle
 from curvitrack.sim.quadrotor import Quadrotor
 from curvitrack.sim.quadrotor_config import UAVSimConfig
 from curvitrack.sim.uav_kernels import advance_uav
+from curvitrack.sim.vehicle import VehicleStart
 
 
 class UAVSimulator(PlantVehicle):
@@ -29,23 +30,18 @@ class UAVSimulator(PlantVehicle):
     Args:
         config: plant, tracker and controller configs (defaults: T650 class, 3.6 kg).
         limits: the constraint set of the reference tracker (default: the MRS 'fast' set).
-        initial_position: [m] (3,), world ENU; the UAV starts level at hover thrust.
-        initial_heading: [rad].
-        initial_velocity: [m/s] (3,), world ENU; at rest by default.
+        start: where it starts (level at hover thrust; default at rest at the origin).
     """
 
     def __init__(
         self,
         config: UAVSimConfig | None = None,
         limits: ConstraintSet | None = None,
-        initial_position: ArrayLike = (0.0, 0.0, 0.0),
-        initial_heading: float = 0.0,
-        initial_velocity: ArrayLike = (0.0, 0.0, 0.0),
+        start: VehicleStart | None = None,
     ) -> None:
         self.config = config or UAVSimConfig()
-        self.quadrotor = Quadrotor(
-            self.config.quadrotor, initial_position, initial_heading, initial_velocity
-        )
+        at = start or VehicleStart()
+        self.quadrotor = Quadrotor(self.config.quadrotor, at.position, at.heading, at.velocity)
         self.inner_loop = InnerLoop(self.config, limits)
 
     def command(

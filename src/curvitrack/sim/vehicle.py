@@ -9,12 +9,43 @@ later time, and reports its true state. World frame ENU, SI units.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from curvitrack.checks import as_finite
+from curvitrack.configbase import require_finite
 from curvitrack.control.plan import PlanSample
+
+
+@dataclass(frozen=True)
+class VehicleStart:
+    """Where a simulated UAV starts, world ENU: ``position`` [m] (3,), ``heading`` [rad] and
+    ``velocity`` [m/s] (3,), level (the plant vehicles at hover thrust). Checked when built:
+    an :class:`~curvitrack.errors.InputError` names a value that is not finite or not (3,)."""
+
+    position: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    heading: float = 0.0
+    velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        position = as_finite("start.position", self.position, (3,)).copy()
+        velocity = as_finite("start.velocity", self.velocity, (3,)).copy()
+        object.__setattr__(self, "position", position)
+        object.__setattr__(self, "velocity", velocity)
+        object.__setattr__(self, "heading", require_finite("start.heading", self.heading))
+
+    @classmethod
+    def at(
+        cls,
+        position: ArrayLike = (0.0, 0.0, 0.0),
+        heading: float = 0.0,
+        velocity: ArrayLike = (0.0, 0.0, 0.0),
+    ) -> VehicleStart:
+        """The start at ``position`` [m], ``heading`` [rad], moving at ``velocity`` [m/s]."""
+        return cls(np.asarray(position, dtype=float), heading, np.asarray(velocity, dtype=float))
 
 
 class SimulatedVehicle(Protocol):

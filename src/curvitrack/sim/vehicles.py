@@ -23,7 +23,7 @@ from curvitrack.errors import InputError
 from curvitrack.sim.px4_velocity import Px4VelocityVehicle
 from curvitrack.sim.rotorpy_vehicle import RotorpyVehicle
 from curvitrack.sim.uav_simulator import UAVSimulator
-from curvitrack.sim.vehicle import SimulatedVehicle
+from curvitrack.sim.vehicle import SimulatedVehicle, VehicleStart
 from curvitrack.sim.vehicle_config import VEHICLE_INTERFACES
 from curvitrack.sim.velocity_lag import VelocityLagVehicle
 
@@ -52,18 +52,16 @@ def make_vehicle(
     """The UAV of ``config.vehicle_interface`` at ``position`` [m] (3,), ``heading`` [rad],
     moving at ``velocity`` [m/s] (3,), world ENU."""
     interface = config.vehicle_interface
+    start = VehicleStart.at(position, heading, velocity)
     if interface == "mrs":
-        return UAVSimulator(config.uav, config.mpc.constraints, position, heading, velocity)
+        return UAVSimulator(config.uav, config.mpc.constraints, start)
     if interface == "velocity-lag":
         gravity = config.uav.quadrotor.gravity
-        return VelocityLagVehicle(config.velocity_lag, gravity, position, heading, velocity)
+        return VelocityLagVehicle(config.velocity_lag, gravity, start)
     if interface == "px4-velocity":
-        return Px4VelocityVehicle(config.px4_velocity, config.uav, position, heading, velocity)
+        return Px4VelocityVehicle(config.px4_velocity, config.uav, start)
     if interface == "rotorpy":
-        return RotorpyVehicle(
-            config.uav, config.rotorpy,
-            initial_position=position, initial_heading=heading, initial_velocity=velocity,
-        )  # fmt: skip
+        return RotorpyVehicle(config.uav, config.rotorpy, start)
     raise InputError(
         f"vehicle_interface: unknown {interface!r}; valid: {', '.join(VEHICLE_INTERFACES)}"
     )

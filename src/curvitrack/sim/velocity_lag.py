@@ -30,13 +30,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from curvitrack.checks import as_finite
 from curvitrack.configbase import require_finite
 from curvitrack.control.plan import PlanSample
 from curvitrack.control.uav_model import ACCELERATION, N_STATES, POSITION, VELOCITY
-from curvitrack.errors import InputError
 from curvitrack.geometry import wrap_to_pi
+from curvitrack.sim.vehicle import VehicleStart
 from curvitrack.sim.vehicle_config import VelocityLagConfig
+from curvitrack.sim.vehicle_inputs import checked_command, checked_until
 
 #: a time within this of another is the same instant [s]
 _TIME_EPS = 1e-12
@@ -61,18 +61,14 @@ class VelocityLagVehicle:
     Args:
         config: the time constants and the delay.
         gravity: [m/s^2], for the attitude.
-        position: initial position [m] (3,), world ENU.
-        heading: initial heading [rad].
-        velocity: initial velocity [m/s] (3,): held until the first command takes effect.
+        start: where it starts (its velocity held until the first command takes effect).
     """
 
     def __init__(
         self,
         config: VelocityLagConfig | None = None,
         gravity: float = 9.80665,
-        position: ArrayLike = (0.0, 0.0, 0.0),
-        heading: float = 0.0,
-        velocity: ArrayLike = (0.0, 0.0, 0.0),
+        start: VehicleStart | None = None,
     ) -> None:
         self.config = c = config or VelocityLagConfig()
         self.gravity = require_finite("gravity", gravity, positive=True)
@@ -80,10 +76,11 @@ class VelocityLagVehicle:
             [c.horizontal_time_constant, c.horizontal_time_constant, c.vertical_time_constant]
         )
         self._time = 0.0
-        self._position = as_finite("position", position, (3,)).copy()
-        self._velocity = as_finite("velocity", velocity, (3,)).copy()
+        at = start or VehicleStart()
+        self._position = at.position.copy()
+        self._velocity = at.velocity.copy()
         self._acceleration = np.zeros(3)
-        self._heading = float(wrap_to_pi(require_finite("heading", heading)))
+        self._heading = float(wrap_to_pi(at.heading))
         self._heading_rate = 0.0
         self._heading_acceleration = 0.0
         self._rotation = thrust_attitude(self._acceleration, self.gravity, self._heading)
@@ -140,13 +137,7 @@ class VelocityLagVehicle:
             InputError: a value that is not finite, a velocity not of shape (3,), or ``t``
                 before the previous command's time.
         """
-        time = require_finite("t", t)
-        if time < self._last_issued:
-            raise InputError(
-                f"command time {time} s is before the previous one {self._last_issued} s"
-            )
-        target = as_finite("velocity", velocity, (3,)).copy()
-        rate = require_finite("heading_rate", heading_rate)
+        time, target, rate = checked_command(t, self._last_issued, velocity, heading_rate)
         effective = time + self.config.delay
         while len(self._commands) > 1 and self._commands[-1][0] >= effective - _TIME_EPS:
             self._commands.pop()  # issued at the same instant: the later one counts
@@ -160,9 +151,7 @@ class VelocityLagVehicle:
         Raises:
             InputError: ``until_t`` not finite or before :attr:`time`.
         """
-        until = require_finite("until_t", until_t)
-        if until < self._time - _TIME_EPS:
-            raise InputError(f"until_t {until} s is before the simulated time {self._time} s")
+        until = checked_until(until_t, self._time, _TIME_EPS)
         start, before = self._time, self._rotation
         while self._time < until - _TIME_EPS:
             self._drop_passed()
