@@ -20,7 +20,7 @@ from curvitrack.sim.quadrotor_config import (
     TrackerConfig,
     UAVSimConfig,
 )
-from curvitrack.sim.rangefinder import Rangefinder
+from curvitrack.sim.rangefinder import DeckPlate, Rangefinder
 from curvitrack.sim.uav_simulator import UAVSimulator
 from curvitrack.sim.vehicle import VehicleStart
 
@@ -360,22 +360,22 @@ DECK = (2.0, 2.0)
 def test_rangefinder_sees_deck_then_water():
     finder = Rangefinder(RangefinderConfig(noise_sigma=0.0))
     deck = (10.0, 0.0, 1.0)
-    over_deck = finder.true_range((10.5, 0.5, 5.0), LEVEL, 0.2, deck, None, DECK)
+    over_deck = finder.true_range((10.5, 0.5, 5.0), LEVEL, 0.2, DeckPlate(deck, DECK))
     assert over_deck.surface == "deck" and over_deck.range == pytest.approx(4.0)
-    beyond = finder.true_range((11.5, 0.0, 5.0), LEVEL, 0.2, deck, None, DECK)
+    beyond = finder.true_range((11.5, 0.0, 5.0), LEVEL, 0.2, DeckPlate(deck, DECK))
     assert beyond.surface == "water" and beyond.range == pytest.approx(4.8)
     no_deck = finder.true_range((0.0, 0.0, 5.0), LEVEL, -0.3)
     assert no_deck.range == pytest.approx(5.3)
     # rolled UAV: the beam is slanted, the range is longer by 1 / cos(roll)
     roll = math.radians(10.0)
     slanted = finder.true_range(
-        (10.0, 0.0, 5.0), rotation_zyx(roll, 0.0, 0.0), 0.0, deck, None, DECK
+        (10.0, 0.0, 5.0), rotation_zyx(roll, 0.0, 0.0), 0.0, DeckPlate(deck, DECK)
     )
     assert slanted.surface == "deck" and slanted.range == pytest.approx(4.0 / math.cos(roll))
     # pitched deck (heave pitch 10 deg): the hit point is on the tilted plane
     pitch = math.radians(10.0)
     tilted = finder.true_range(
-        (10.5, 0.0, 5.0), LEVEL, 0.0, deck, rotation_zyx(0.0, pitch, 0.0), DECK
+        (10.5, 0.0, 5.0), LEVEL, 0.0, DeckPlate(deck, DECK, rotation_zyx(0.0, pitch, 0.0))
     )
     assert tilted.range == pytest.approx(4.0 + 0.5 * math.tan(pitch), rel=1e-9)
 
@@ -388,8 +388,10 @@ def test_rangefinder_no_return_cases():
     assert finder.true_range((0, 0, -1.0), LEVEL, 0.0) is None  # under water
     mounted = finder.true_range((0, 0, 5.0), LEVEL, 0.0)
     assert mounted.range == pytest.approx(4.9)  # 10 cm below the body origin
-    with pytest.raises(InputError, match="deck_size"):
-        finder.true_range((0, 0, 5.0), LEVEL, 0.0, (0, 0, 1))
+    with pytest.raises(InputError, match="deck_size must be positive"):
+        DeckPlate((0, 0, 1), (2.0, 0.0))
+    with pytest.raises(InputError, match=r"deck_center\[1\]"):
+        DeckPlate((0, math.nan, 1), DECK)
     with pytest.raises(InputError, match=r"position\[2\]"):
         finder.true_range((0, 0, math.nan), LEVEL, 0.0)
     with pytest.raises(InputError, match="rotation must have shape"):
@@ -402,7 +404,7 @@ def test_rangefinder_noise_statistics():
     n = 4000
     readings = np.array(
         [
-            finder.measure((0.3, 0.0, 6.0), LEVEL, 0.0, (0, 0, 1.0), None, DECK).range
+            finder.measure((0.3, 0.0, 6.0), LEVEL, 0.0, DeckPlate((0, 0, 1.0), DECK)).range
             for _ in range(n)
         ]
     )

@@ -56,7 +56,7 @@ def quadrotor(
     from curvitrack.control.constraints import constraint_set
     from curvitrack.errors import InputError
     from curvitrack.sim.quadrotor_config import UAVSimConfig
-    from curvitrack.sim.rangefinder import Rangefinder
+    from curvitrack.sim.rangefinder import DeckPlate, Rangefinder
     from curvitrack.sim.uav_simulator import UAVSimulator
 
     require_finite("--duration", duration, positive=True)
@@ -98,7 +98,9 @@ def quadrotor(
 
     def ranging() -> None:
         for _ in range(readings):
-            finder.measure((0.3, 0.2, 5.0), rotation, 0.1, (0.0, 0.0, 1.0), None, (2.0, 2.0))
+            # the plate is built per reading, as the chase builds it per tick
+            deck = DeckPlate((0.0, 0.0, 1.0), (2.0, 2.0))
+            finder.measure((0.3, 0.2, 5.0), rotation, 0.1, deck)
 
     range_timing = time_call(ranging, repeats)
     result = {

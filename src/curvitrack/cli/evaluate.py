@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING
 import click
 
 from curvitrack.cli.predictor_options import (
-    LIMITS,
+    every_option,
+    horizons_option,
     lateral_drag_option,
     parse_horizon_option,
     parse_methods_option,
@@ -75,12 +76,7 @@ def horizon_key(h: float) -> str:
     show_default=True,
     help="Comma-separated predictors.",
 )
-@click.option(
-    "--horizons",
-    default="1,2",
-    show_default=True,
-    help=f"Comma-separated horizons [s], each at most {LIMITS.max_horizon_s:g} s.",
-)
+@horizons_option
 @click.option(
     "--sensors",
     "sensors_dir",
@@ -94,13 +90,7 @@ def horizon_key(h: float) -> str:
     show_default=True,
     help="Predictions issued in the first WARMUP seconds are not scored [s].",
 )
-@click.option(
-    "--every",
-    type=float,
-    default=0.0,
-    show_default=True,
-    help="Score at most one prediction per EVERY seconds (0: every row) [s].",
-)
+@every_option
 @lateral_drag_option
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
 def evaluate(

@@ -9,8 +9,8 @@ import click
 import numpy as np
 
 from curvitrack.cli.predictor_options import (
-    LIMITS,
     check_output_size,
+    horizons_option,
     lateral_drag_option,
     parse_horizon_option,
     predictor_overrides,
@@ -51,12 +51,7 @@ def measurement_stream(log_path: Path, method: str, sensors_dir: Path | None):
     show_default=True,
     help="Predictor: curvitrack, lkf12 or ukf3d.",
 )
-@click.option(
-    "--horizons",
-    default="1,2",
-    show_default=True,
-    help=f"Comma-separated horizons [s], each at most {LIMITS.max_horizon_s:g} s.",
-)
+@horizons_option
 @click.option(
     "--out",
     required=True,

@@ -71,6 +71,24 @@ def parse_horizon_option(text: str) -> NDArray[np.float64]:
     return horizons
 
 
+#: ``--horizons``: how far ahead the predictor is scored or asked (:func:`parse_horizon_option`)
+horizons_option = click.option(
+    "--horizons",
+    default="1,2",
+    show_default=True,
+    help=f"Comma-separated horizons [s], each at most {LIMITS.max_horizon_s:g} s.",
+)
+
+#: ``--every``: how often a prediction is scored
+every_option = click.option(
+    "--every",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Score at most one prediction per EVERY seconds (0: every row) [s].",
+)
+
+
 def check_output_size(rows: int, horizons: int, source: str) -> None:
     """Refuse a prediction output of more than ``max_output_rows`` (rows x horizons)."""
     total = rows * horizons

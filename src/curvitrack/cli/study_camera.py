@@ -19,18 +19,14 @@ if TYPE_CHECKING:
     "--out", required=True, type=click.Path(file_okay=False, path_type=Path),
     help="Folder for camera.md, camera.json, refit.toml, the figures and the study store.",
 )  # fmt: skip
-@click.option(
-    "--speeds", callback=options.comma_numbers, default=None,
-    help="Comma-separated deck speeds [m/s] [default: 3,4].",
-)  # fmt: skip
+@options.list_option("--speeds", True, "deck speeds [m/s] [default: 3,4]")
 @click.option(
     "--attempts", type=int, default=None,
     help="Chase attempts per method, speed and camera mode [10].",
 )  # fmt: skip
-@click.option(
-    "--methods", callback=options.comma_names, default=None,
-    help="Comma-separated predictors of the chase attempts [default: curvitrack,lkf12].",
-)  # fmt: skip
+@options.list_option(
+    "--methods", False, "predictors of the chase attempts [default: curvitrack,lkf12]"
+)
 @click.option("--flights", type=int, default=None, help="Range flights per height and speed [2].")
 @options.grid_study_options("CameraStudyConfig", "the study's statistics")
 def camera(

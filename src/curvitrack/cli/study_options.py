@@ -134,6 +134,13 @@ def given_options(options: Mapping[str, Any]) -> dict[str, Any]:
     return {name: value for name, value in options.items() if value is not None}
 
 
+def list_option(name: str, numbers: bool, what: str) -> Callable[..., Any]:
+    """``name A,B,...``: a comma-separated list of ``what`` (numbers or names, parsed by
+    :func:`comma_numbers` / :func:`comma_names`), None when not given (the config's default)."""
+    parse = comma_numbers if numbers else comma_names
+    return click.option(name, callback=parse, default=None, help=f"Comma-separated {what}.")
+
+
 def comma_numbers(
     ctx: click.Context, param: click.Parameter, value: str | None
 ) -> list[float] | None:

@@ -8,7 +8,12 @@ from pathlib import Path
 
 import click
 
-from curvitrack.cli.predictor_options import lateral_drag_option, predictor_overrides
+from curvitrack.cli.predictor_options import (
+    every_option,
+    horizons_option,
+    lateral_drag_option,
+    predictor_overrides,
+)
 
 
 def _check_scored(results: dict[str, dict], logs: tuple[Path, ...], warmup: float) -> None:
@@ -33,15 +38,9 @@ def _check_scored(results: dict[str, dict], logs: tuple[Path, ...], warmup: floa
 @click.argument(
     "logs", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path)
 )
-@click.option("--horizons", default="1,2", show_default=True, help="Comma-separated horizons [s].")
+@horizons_option
 @click.option("--warmup", type=float, default=10.0, show_default=True, help="Not scored [s].")
-@click.option(
-    "--every",
-    type=float,
-    default=0.0,
-    show_default=True,
-    help="Score at most one prediction per EVERY seconds (0: every row) [s].",
-)
+@every_option
 @lateral_drag_option
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def realdata(

@@ -21,18 +21,13 @@ if TYPE_CHECKING:
     type=click.Path(file_okay=False, path_type=Path),
     help="Folder for vehicles.md, vehicles.json, landing_rate.png and the study store.",
 )
-@click.option(
-    "--interfaces", callback=options.comma_names, default=None,
-    help="Comma-separated vehicle interfaces [default: mrs,velocity-lag,px4-velocity].",
-)  # fmt: skip
-@click.option(
-    "--taus", callback=options.comma_numbers, default=None,
-    help="Comma-separated nominal response times [s] [default: 0.05,0.1,0.2,0.3,0.45,0.6].",
-)  # fmt: skip
-@click.option(
-    "--speeds", callback=options.comma_numbers, default=None,
-    help="Comma-separated deck speeds [m/s] [default: 2,3,4,5].",
-)  # fmt: skip
+@options.list_option(
+    "--interfaces", False, "vehicle interfaces [default: mrs,velocity-lag,px4-velocity]"
+)
+@options.list_option(
+    "--taus", True, "nominal response times [s] [default: 0.05,0.1,0.2,0.3,0.45,0.6]"
+)
+@options.list_option("--speeds", True, "deck speeds [m/s] [default: 2,3,4,5]")
 @click.option("--attempts", type=int, default=None, help="Attempts per cell and speed [10].")
 @options.grid_study_options("VehicleStudyConfig", "the cells")
 def vehicles(

@@ -21,7 +21,30 @@ from curvitrack.sim.quadrotor_config import RangefinderConfig
 
 Surface = Literal["deck", "water"]
 
-_LEVEL = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)  # a level deck's attitude, row-major
+
+@dataclass(frozen=True)
+class DeckPlate:
+    """The deck as the beam sees it: a flat rectangle, world ENU. ``center`` [m] (3,);
+    ``size`` (length along the deck's x, width along its y) [m] (2,), both positive (a vessel
+    preset's ``deck_length``, ``deck_width``); ``rotation`` R_w,deck (3, 3), whose z axis is the
+    deck normal (None: level). Checked when built (InputError naming the field)."""
+
+    center: ArrayLike
+    size: ArrayLike
+    rotation: ArrayLike | None = None
+
+    def __post_init__(self) -> None:
+        center = as_finite("deck_center", self.center, (3,))
+        size = as_finite("deck_size", self.size, (2,))
+        if size[0] <= 0.0 or size[1] <= 0.0:
+            raise InputError(f"deck_size must be positive, got {tuple(size.tolist())}")
+        rotation = (
+            np.eye(3) if self.rotation is None
+            else as_finite("deck_rotation", self.rotation, (3, 3))
+        )  # fmt: skip
+        object.__setattr__(self, "center", center.astype(float))
+        object.__setattr__(self, "size", size.astype(float))
+        object.__setattr__(self, "rotation", rotation.astype(float))
 
 
 @dataclass(frozen=True)
@@ -46,9 +69,7 @@ class Rangefinder:
         position: ArrayLike,
         rotation: ArrayLike,
         water_elevation: float,
-        deck_center: ArrayLike | None = None,
-        deck_rotation: ArrayLike | None = None,
-        deck_size: ArrayLike | None = None,
+        deck: DeckPlate | None = None,
     ) -> RangeReading | None:
         """Noise-free return, or ``None`` when nothing is within [min_range, max_range].
 
@@ -56,11 +77,7 @@ class Rangefinder:
             position: UAV position [m] (3,), world ENU.
             rotation: UAV attitude R_wb (3, 3).
             water_elevation: height of the water surface under the UAV [m] (world z).
-            deck_center: deck centre [m] (3,); ``None`` for no deck.
-            deck_rotation: deck attitude R_w,deck (3, 3); its z axis is the deck normal, its x
-                and y axes span the rectangle. Defaults to level.
-            deck_size: (length along deck x, width along deck y) [m], required with a deck
-                (the vessel preset's ``deck_length``, ``deck_width``: 2 m x 2 m).
+            deck: the deck's plate (None: no deck, only the water).
         """
         r = as_finite("rotation", rotation, (3, 3)).ravel().tolist()
         px, py, pz = as_finite("position", position, (3,)).ravel().tolist()
@@ -73,18 +90,10 @@ class Rangefinder:
         hits: list[tuple[float, Surface]] = []
         if dz < 0.0 and oz >= water:
             hits.append(((water - oz) / dz, "water"))
-        if deck_center is not None:
-            if deck_size is None:
-                raise InputError("deck_size (length, width) [m] is required with deck_center")
-            cx, cy, cz = as_finite("deck_center", deck_center, (3,)).ravel().tolist()
-            d = (
-                _LEVEL
-                if deck_rotation is None
-                else as_finite("deck_rotation", deck_rotation, (3, 3)).ravel().tolist()
-            )
-            length, width = as_finite("deck_size", deck_size, (2,)).ravel().tolist()
-            if length <= 0.0 or width <= 0.0:
-                raise InputError(f"deck_size must be positive, got {(length, width)}")
+        if deck is not None:
+            cx, cy, cz = np.asarray(deck.center).tolist()
+            d = np.asarray(deck.rotation).ravel().tolist()
+            length, width = np.asarray(deck.size).tolist()
             facing = d[2] * dx + d[5] * dy + d[8] * dz  # deck normal . beam
             if abs(facing) > 1e-12:
                 distance = (d[2] * (cx - ox) + d[5] * (cy - oy) + d[8] * (cz - oz)) / facing
@@ -107,14 +116,10 @@ class Rangefinder:
         position: ArrayLike,
         rotation: ArrayLike,
         water_elevation: float,
-        deck_center: ArrayLike | None = None,
-        deck_rotation: ArrayLike | None = None,
-        deck_size: ArrayLike | None = None,
+        deck: DeckPlate | None = None,
     ) -> RangeReading | None:
         """A noisy reading (same arguments as :meth:`true_range`); never below zero."""
-        reading = self.true_range(
-            position, rotation, water_elevation, deck_center, deck_rotation, deck_size
-        )
+        reading = self.true_range(position, rotation, water_elevation, deck)
         if reading is None:
             return None
         noisy = reading.range + self.config.noise_sigma * float(self.rng.standard_normal())

@@ -42,7 +42,7 @@ from curvitrack.sim.camera_record import CameraRecorder, FrameOutcome, model_fra
 from curvitrack.sim.chase_config import ChaseConfig
 from curvitrack.sim.chase_world import ChaseWorld
 from curvitrack.sim.localisation import LocalisationError
-from curvitrack.sim.rangefinder import Rangefinder
+from curvitrack.sim.rangefinder import DeckPlate, Rangefinder
 from curvitrack.sim.rendered_apriltag import RenderedAprilTag
 from curvitrack.sim.sensor_models import AprilTagSensor, GnssSensor, ImuSensor, UvdarSensor
 from curvitrack.sim.sensors import sensor_rng
@@ -170,9 +170,7 @@ class SensorSuite:
             position,
             rotation,
             world.water_elevation(position[0], position[1]),
-            deck_centre,
-            deck_rotation,
-            world.deck_size,
+            DeckPlate(deck_centre, world.deck_size, deck_rotation),
         )
         if reading is None:
             return None
