@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from curvitrack.cli import cli
-from curvitrack.configbase import build_config
+from curvitrack.configbase import build_config, load_config
 from curvitrack.errors import InputError
 from curvitrack.perception.camera_model import CameraIntrinsics
 from curvitrack.studies.camera_statistics import (
@@ -22,6 +22,7 @@ from curvitrack.studies.camera_statistics import (
     refit_model,
 )
 from curvitrack.studies.camera_study import CameraStudyConfig
+from curvitrack.studies.chase_study import ChaseStudyConfig
 
 
 def sample(detected, in_view=None, flight=None):
@@ -114,4 +115,5 @@ def test_a_tiny_study_flies_both_modes_refits_and_writes_its_report(tmp_path):
     for name in ("camera.md", "camera.json", "refit.toml", "error_vs_range.png",
                  "example_frame.png"):  # fmt: skip
         assert (out / name).stat().st_size > 0, name
-    assert "[sensor_suite.apriltag]" in (out / "refit.toml").read_text()
+    refitted = load_config(ChaseStudyConfig, out / "refit.toml").chase.sensor_suite.apriltag
+    assert refitted.position_sigma_b == report["refit"]["position_sigma_b"]

@@ -157,8 +157,9 @@ def report_markdown(runs: CameraStudyRuns) -> str:
         "",
         markdown_table(["mode", *_bins(TILT_EDGES, "deg")],
                        breakdown_rows(runs, "tilt_deg", TILT_EDGES)),
-        "", "## The refitted model (`refit.toml`, the `[sensor_suite.apriltag]` table of a chase "
-        "config)", "",
+        "", "## The refitted model (`refit.toml`, a study config: `study chase --config "
+        "refit.toml`)",
+        "",
         "```toml", refit_toml(runs.refit).rstrip(), "```",
         "", "## Landings: the chase attempts in both modes", "",
         markdown_table(["speed", "method", "model", "render"], landing_rows(runs)),
@@ -168,15 +169,20 @@ def report_markdown(runs: CameraStudyRuns) -> str:
     return "\n".join(lines)
 
 
+#: where the refitted noise model goes in a study config (ChaseStudyConfig.chase)
+REFIT_TABLE = "chase.sensor_suite.apriltag"
+
+
 def refit_toml(refit: dict[str, Any]) -> str:
-    """The refitted fields as a chase config's ``[sensor_suite.apriltag]`` TOML table (and its
-    ``[sensor_suite.apriltag.camera]``)."""
+    """The refitted fields as a study config's ``[chase.sensor_suite.apriltag]`` TOML table (and
+    its ``[chase.sensor_suite.apriltag.camera]``): ``study chase --config refit.toml`` flies the
+    refitted noise model."""
     flat = [f"{k} = {v!r}" for k, v in refit.items() if not isinstance(v, dict)]
     nested = [(k, v) for k, v in refit.items() if isinstance(v, dict)]
-    text = "[sensor_suite.apriltag]\n" + "\n".join(flat) + "\n"
+    text = f"[{REFIT_TABLE}]\n" + "\n".join(flat) + "\n"
     for name, table in nested:
         rows = "\n".join(f"{k} = {v!r}" for k, v in table.items())
-        text += f"\n[sensor_suite.apriltag.{name}]\n" + rows
+        text += f"\n[{REFIT_TABLE}.{name}]\n" + rows
         text += "\n"
     return text
 

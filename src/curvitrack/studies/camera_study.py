@@ -17,7 +17,7 @@ camera in the loop"), on one rung of the ladder (``vrx`` by default):
 
 Statistics of each mode's frames: :mod:`curvitrack.studies.camera_statistics`. Outputs
 (:mod:`curvitrack.studies.camera_report`): ``camera.md``, ``camera.json``, ``refit.toml`` (the
-refitted ``[sensor_suite.apriltag]`` table, to paste into a chase config),
+refitted noise model as a study config: ``study chase --config OUT/refit.toml``),
 ``error_vs_range.png`` and ``example_frame.png``.
 """
 
