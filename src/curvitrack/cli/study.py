@@ -17,6 +17,7 @@ STUDIES: dict[str, str] = {
     "replay": "curvitrack.cli.study_replay:replay",
     "vehicles": "curvitrack.cli.study_vehicles:vehicles",
     "camera": "curvitrack.cli.study_camera:camera",
+    "compare": "curvitrack.cli.study_compare:compare",
 }
 
 

@@ -8,8 +8,8 @@
   :class:`AttemptOutcome`: the mission's log.
 
 The enums are string-valued (:class:`enum.StrEnum`): a member equals, formats and serialises
-(JSON, CSV) as its value, so logs, tables and stored studies read ``"gate_open"``,
-``"touchdown"`` as before.
+(JSON, CSV) as its value, so logs, tables and stored studies read plain strings such as
+``"gate_open"`` and ``"touchdown"``.
 """
 
 from __future__ import annotations

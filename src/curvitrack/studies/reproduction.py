@@ -86,7 +86,7 @@ class RealWorldChase:
 
 
 def prediction_folder(out: Path, rung: str) -> Path:
-    """The prediction study's folder on ``rung`` (``ideal``: ``prediction/``, as before)."""
+    """The prediction study's folder on ``rung`` (``ideal``: ``prediction/``)."""
     return out / ("prediction" if rung == "ideal" else f"prediction-{rung}")
 
 
