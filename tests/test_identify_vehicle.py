@@ -177,9 +177,13 @@ def test_the_cli_prints_the_vehicle_lines_and_json(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "| axis | tau [s] | delay [s] | RMS [m/s] | R^2 | status |" in out
     pasted = tomllib.loads(out[out.index("[vehicle]") :])["vehicle"]
-    assert set(pasted) == {"horizontal_response_time", "vertical_response_time", "command_delay"}
+    assert set(pasted) == {
+        "horizontal_response_time", "vertical_response_time", "command_delay",
+        "vertical_command_delay",
+    }  # fmt: skip
     assert pasted["horizontal_response_time"] == pytest.approx(0.55, rel=0.05)
     assert pasted["command_delay"] == pytest.approx(0.04, abs=0.005)
+    assert pasted["vertical_command_delay"] == pytest.approx(0.04, abs=0.005)
     T650_LIMITS.model_validate(T650_LIMITS.model_dump() | pasted)  # the lines are valid limits
     assert main(["identify-vehicle", str(log), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
@@ -379,7 +383,8 @@ def test_the_px4_velocity_interface_responds_as_its_velocity_gains_with_a_tilt_d
     # ... but the horizontal response starts only once the vehicle has tilted: a delay
     assert x.delay > 0.1 and x.delay > 3 * z.delay
     assert result.command_delay == max(x.delay, y.delay)
-    assert any("delays span more than 0.05 s" in warning for warning in result.warnings)
+    assert result.vertical_command_delay == z.delay  # each axis group its own delay
+    assert not any("delays" in warning for warning in result.warnings)
 
 
 def test_bag_velocity_before_the_first_command_or_not_finite_is_dropped_and_counted(tmp_path):

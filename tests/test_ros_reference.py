@@ -38,11 +38,13 @@ from curvitrack.ros.recording import Tick, record_chase
 
 DT_P = 0.01
 #: the vehicle's response, unlike the study's defaults (0.37 s, 0.29 s, no delay); a delay of
-#: 3.5 plan steps puts the reference between two planned states
+#: 3.5 plan steps puts the reference between two planned states; the vertical axis answers
+#: sooner (its own delay: the reference's z from another time of the plan)
 RESPONSE = {
     "horizontal_response_time": 0.25,
     "vertical_response_time": 0.15,
     "command_delay": 0.035,
+    "vertical_command_delay": 0.02,
     "tracking_start": "plan",
 }
 STRIDE = 7
@@ -213,6 +215,7 @@ def test_reference_and_commands_follow_the_response_parameters(ros, following):
             "horizontal_response_time": 0.25,
             "vertical_response_time": 0.15,
             "command_delay": 0.035,
+            "vertical_command_delay": 0.02,
         }
         run = ReferenceReplay(ros, client, Replay(tick_on_pose=False))
         run.reference = Autopilot(config)

@@ -46,6 +46,12 @@ def test_the_plan_state_between_steps_is_the_integrator_stepped_exactly():
     sample = plan.sample(10.05)
     np.testing.assert_array_equal(sample.velocity, states[4][[S.VX, S.VY, S.VZ]])
     assert sample.heading == states[4][S.HEADING] and sample.t == 10.05
+    # a vertical axis with its own delay: z from another time of the same plan, x, y, heading kept
+    split = sample.with_vertical(plan.sample(10.02))
+    np.testing.assert_array_equal(split.velocity, states[[4, 4, 1], [S.VX, S.VY, S.VZ]])
+    np.testing.assert_array_equal(split.position, states[[4, 4, 1], [S.X, S.Y, S.Z]])
+    np.testing.assert_array_equal(split.acceleration, states[[4, 4, 1], [S.AX, S.AY, S.AZ]])
+    assert (split.t, split.heading) == (sample.t, sample.heading)
 
 
 def test_without_a_response_time_the_mpc_is_the_papers(make_mpc):
@@ -68,7 +74,7 @@ def test_the_mpc_bounds_and_sends_the_command_a_lagging_vehicle_needs(lag):
     acceleration bound; the command sent is c at the lookahead plus the delay."""
     config = MPCConfig(solver_time_limit_s=10.0)
     lags = np.array([lag, lag, 0.25, 0.0])
-    mpc = LandingMPC(config, lags, command_delay=0.04)
+    mpc = LandingMPC(config, lags, command_delays=0.04)
     reference = np.zeros((100, 12))
     reference[:, S.X] = 30.0  # far ahead: the plan accelerates as hard as the command may
     reference[:, S.VX] = 7.9
@@ -84,11 +90,33 @@ def test_the_mpc_bounds_and_sends_the_command_a_lagging_vehicle_needs(lag):
     assert mpc.solve(np.zeros(12), reference).max_violation <= 1e-9
 
 
+def test_each_axis_sends_the_plan_at_its_own_delay():
+    """A vertical axis that answers sooner than the tilt (PX4: z after ~0.05 s, x and y after
+    ~0.19 s) gets its command from an earlier step of the same plan."""
+    config = MPCConfig(solver_time_limit_s=10.0)
+    lags = np.array([0.3, 0.3, 0.2, 0.0])
+    reference = np.zeros((100, 12))
+    reference[:, S.X], reference[:, S.VX] = 30.0, 7.9
+    reference[:, S.Z], reference[:, S.VZ] = -10.0, -2.0
+    same = LandingMPC(config, lags, command_delays=0.2).solve(np.zeros(12), reference)
+    split = LandingMPC(config, lags, command_delays=(0.2, 0.2, 0.05, 0.2))
+    result = split.solve(np.zeros(12), reference)
+    np.testing.assert_array_equal(result.states, same.states)  # the same plan
+    states, ahead = result.states, config.command_lookahead_steps
+    horizontal, vertical = ahead + 20 - 1, ahead + 5 - 1  # 0.2 s and 0.05 s at dt_p 0.01 s
+    assert result.velocity_command[0] == states[horizontal, S.VX] + 0.3 * states[horizontal, S.AX]
+    assert result.velocity_command[2] == states[vertical, S.VZ] + 0.2 * states[vertical, S.AZ]
+    assert result.velocity_command[0] == same.velocity_command[0]
+    assert result.velocity_command[2] != same.velocity_command[2]
+
+
 def test_a_bad_vehicle_response_is_an_input_error():
     with pytest.raises(InputError, match="response_times"):
         LandingMPC(MPCConfig(), (0.1, -0.2, 0.0, 0.0))
     with pytest.raises(InputError, match="prediction horizon"):
-        LandingMPC(MPCConfig(), np.zeros(4), command_delay=0.99)
+        LandingMPC(MPCConfig(), np.zeros(4), command_delays=0.99)
+    with pytest.raises(InputError, match="command_delays"):
+        LandingMPC(MPCConfig(), np.zeros(4), command_delays=(0.1, 0.1, -0.1, 0.1))
     with pytest.raises(ValueError, match="horizontal_response_time"):
         T650_LIMITS.model_validate({**T650_LIMITS.model_dump(), "horizontal_response_time": -1})
 

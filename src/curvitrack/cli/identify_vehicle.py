@@ -72,8 +72,11 @@ def vehicle_lines(result: VehicleIdentification) -> str:
     if result.command_delay is None:
         lines.append(_missing("command_delay", list(result.axes)))
     else:
-        sources = ", ".join(f"{f.axis} {_number(f.delay)}" for f in result.axes if f.usable)
+        horizontal = [f for f in (x, y) if f.usable] or [z]
+        sources = ", ".join(f"{f.axis} {_number(f.delay)}" for f in horizontal)
         lines.append(f"command_delay = {result.command_delay:.3f}   # the largest of {sources}")
+    if result.vertical_command_delay is not None:
+        lines.append(f"vertical_command_delay = {result.vertical_command_delay:.3f}   # z")
     lines += [f"# warning: {warning}" for warning in result.warnings]
     return "\n".join(lines)
 

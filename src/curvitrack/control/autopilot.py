@@ -51,7 +51,7 @@ from curvitrack.control.mission import LandingMission
 from curvitrack.control.mission_types import LandingPhase, MissionEvent, MissionInputs, Mode
 from curvitrack.control.mpc import LandingMPC
 from curvitrack.control.plan import PlanSample
-from curvitrack.control.tracking import PlanTracker, response_times
+from curvitrack.control.tracking import PlanTracker, command_delays, response_times
 from curvitrack.control.uav_model import N_STATES, VELOCITY, UavState
 from curvitrack.control.warm_up import WarmUpConfig, fly_synthetic_deck
 from curvitrack.errors import InputError
@@ -138,7 +138,7 @@ class Autopilot:
         self.mpc = LandingMPC(
             config.mpc,
             response_times(vehicle) if modelled else np.zeros(4),
-            vehicle.command_delay,
+            command_delays(vehicle),
         )
         self._tau = config.mpc.dt_p * np.arange(
             1, config.mpc.prediction_horizon + 1, dtype=np.float64

@@ -309,8 +309,26 @@ class VehicleLimits(Config):
         ge=0.0,
         le=1.0,
         description="pure delay between a command leaving the autopilot and the vehicle acting "
-        "on it [s] (transport and the vehicle's own setpoint handling; identify-vehicle fits it)",
+        "on it [s] (transport and the vehicle's own setpoint handling; identify-vehicle fits it), "
+        "of the horizontal axes and the heading, and of the vertical one unless "
+        "vertical_command_delay is given",
     )
+    vertical_command_delay: float | None = Field(
+        None,
+        ge=0.0,
+        le=1.0,
+        description="the vertical axis' delay [s] where it differs from command_delay (a "
+        "multicopter's thrust answers before its tilt: identify-vehicle fits each axis; "
+        "docs/mission.md 'Vehicle interfaces'); None: command_delay",
+    )
+
+    @property
+    def vertical_delay(self) -> float:
+        """The vertical axis' command delay [s] (``vertical_command_delay``, else
+        ``command_delay``)."""
+        if self.vertical_command_delay is None:
+            return self.command_delay
+        return self.vertical_command_delay
 
     @property
     def horizontal_lag(self) -> float:

@@ -118,8 +118,9 @@ class LandingMPC:
             constraint rows bound the command c = v + lag a and its rate a + lag j instead of
             the planned velocity and acceleration, and the command sent is c. Zeros: the
             paper's MPC.
-        command_delay: [s] the vehicle acts on a command this much later: the command is taken
-            that many steps (rounded) further along the plan.
+        command_delays: (4,) [s] per axis (x, y, z, heading), the vehicle acts on a command
+            this much later: that axis' command is taken that many steps (rounded) further
+            along the plan (one number: the same for every axis).
 
     ``solve`` remembers the previous solution (input-change anchor, J2 heights, solver warm start);
     :meth:`reset` forgets it. Not thread-safe: one instance per control loop.
@@ -129,22 +130,25 @@ class LandingMPC:
         self,
         config: MPCConfig | None = None,
         response_times: ArrayLike = (0.0, 0.0, 0.0, 0.0),
-        command_delay: float = 0.0,
+        command_delays: ArrayLike = 0.0,
     ) -> None:
         self.config = config if config is not None else MPCConfig()
         cfg = self.config
         self._response = as_finite("response_times", response_times, (N_AXES,)).copy()
         if (self._response < 0.0).any():
             raise InputError(f"response_times must be >= 0 s, got {self._response.tolist()}")
-        if not (math.isfinite(command_delay) and command_delay >= 0.0):
-            raise InputError(f"command_delay must be a finite time >= 0 s, got {command_delay}")
-        #: the plan's step whose command is sent: the lookahead plus the delay (whole steps)
-        self._command_step = cfg.command_lookahead_steps + round(command_delay / cfg.dt_p)
-        if self._command_step > cfg.prediction_horizon:
+        delays = np.broadcast_to(np.asarray(command_delays, dtype=float), (N_AXES,))
+        if not (np.isfinite(delays).all() and (delays >= 0.0).all()):
+            raise InputError(f"command_delays must be finite times >= 0 s, got {delays.tolist()}")
+        #: per axis, the plan's step whose command is sent: the lookahead plus the delay (whole
+        #: steps); as rows of the plan's states
+        steps = cfg.command_lookahead_steps + np.round(delays / cfg.dt_p).astype(int)
+        if steps.max() > cfg.prediction_horizon:
             raise InputError(
-                f"command_lookahead_steps + command_delay / dt_p = {self._command_step} steps "
+                f"command_lookahead_steps + command_delays / dt_p = {steps.max()} steps "
                 f"exceeds the prediction horizon ({cfg.prediction_horizon} steps)"
             )
+        self._command_rows = steps - 1
         self.model = TripleIntegratorModel(cfg.dt_p)
         mp = self._mp = cfg.prediction_horizon
         self._mc = cfg.control_horizon
@@ -246,12 +250,14 @@ class LandingMPC:
         inputs = self._plan_inputs.copy()
         if solved:
             self._previous_inputs = inputs.copy()
-        look = states[self._command_step - 1]
+        rows = self._command_rows
+        velocity = states[rows[:3], _VELOCITY_COMMAND]
+        acceleration = states[rows[:3], _ACCELERATION_3]
         return MPCResult(
             inputs=inputs,
             states=states,
-            velocity_command=look[_VELOCITY_COMMAND] + self._response[:3] * look[_ACCELERATION_3],
-            heading_rate_command=float(look[_HEADING_RATE]),
+            velocity_command=velocity + self._response[:3] * acceleration,
+            heading_rate_command=float(states[rows[3], _HEADING_RATE]),
             status=status,
             solve_time_s=time.perf_counter() - start,
             qp_time_s=self._qp.qp_time_s,

@@ -12,6 +12,7 @@ World frame ENU, SI units.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -47,6 +48,19 @@ class PlanSample:
     heading: float
     heading_rate: float
     heading_acceleration: float = 0.0
+
+    def with_vertical(self, other: PlanSample) -> PlanSample:
+        """This sample with ``other``'s z position, velocity and acceleration (the plan's
+        vertical state at another time: a vertical axis with its own command delay)."""
+        position, velocity, acceleration = (
+            self.position.copy(), self.velocity.copy(), self.acceleration.copy()
+        )  # fmt: skip
+        position[2], velocity[2], acceleration[2] = (
+            other.position[2], other.velocity[2], other.acceleration[2]
+        )  # fmt: skip
+        return dataclasses.replace(
+            self, position=position, velocity=velocity, acceleration=acceleration
+        )
 
     @classmethod
     def of_state(cls, t: float, state: NDArray[np.float64]) -> PlanSample:

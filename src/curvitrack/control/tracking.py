@@ -70,6 +70,13 @@ def response_times(vehicle: VehicleLimits) -> NDArray[np.float64]:
     return np.array([lag, lag, vehicle.vertical_response_time, 0.0])
 
 
+def command_delays(vehicle: VehicleLimits) -> NDArray[np.float64]:
+    """(4,) the vehicle's command delays [s] in the MPC's axis order (x, y, z, heading): the
+    horizontal delay for x, y and the heading, the vertical one for z."""
+    delay = vehicle.command_delay
+    return np.array([delay, delay, vehicle.vertical_delay, delay])
+
+
 class PlanTracker:
     """The start state of each solve and the feedback on the plan (module docstring).
 
@@ -83,12 +90,12 @@ class PlanTracker:
         self.config = config
         self._dt = dt
         self._lags = response_times(vehicle)
-        self._delay = vehicle.command_delay
+        self._delays = command_delays(vehicle)
         self._max_acceleration = np.array(
             [vehicle.max_horizontal_acceleration] * 2 + [vehicle.max_vertical_acceleration]
         )
         with np.errstate(divide="ignore", over="ignore"):
-            limit = config.gain_lag_product / (self._lags[:3] + self._delay)
+            limit = config.gain_lag_product / (self._lags[:3] + self._delays[:3])
         self._gains = np.minimum(config.position_gain, limit)
         self.reset()
 
@@ -189,9 +196,14 @@ class PlanTracker:
         )
 
     def reference(self, t: float) -> PlanSample | None:
-        """The plan's full-state sample at ``t`` plus the command delay [s]; None without a
-        plan (before the first solve, or after a failure)."""
+        """The plan's full-state sample at ``t`` plus the command delay [s] (its z position,
+        velocity and acceleration at ``t`` plus the vertical delay); None without a plan
+        (before the first solve, or after a failure)."""
         plan = self._plan
         if plan is None:
             return None
-        return plan.sample(t + self._delay)
+        horizontal, vertical = float(self._delays[0]), float(self._delays[2])
+        sample = plan.sample(t + horizontal)
+        if vertical == horizontal:
+            return sample
+        return sample.with_vertical(plan.sample(t + vertical))

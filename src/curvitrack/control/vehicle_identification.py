@@ -85,7 +85,10 @@ class VehicleIdentification:
         resampled: the log's steps were not uniform and it was resampled on the grid.
         horizontal_response_time: the mean of the usable x and y response times [s].
         vertical_response_time: the z response time [s].
-        command_delay: the largest delay of the usable axes [s].
+        command_delay: the largest delay of the usable horizontal axes, x and y (the z delay
+            when neither is usable) [s].
+        vertical_command_delay: the z delay [s] (a multicopter's thrust answers before its
+            tilt: the vertical delay is the shorter).
         warnings: what the user should know about these values.
     """
 
@@ -96,6 +99,7 @@ class VehicleIdentification:
     horizontal_response_time: float | None
     vertical_response_time: float | None
     command_delay: float | None
+    vertical_command_delay: float | None
     warnings: tuple[str, ...]
 
     def as_dict(self) -> dict:
@@ -298,7 +302,9 @@ def identify_vehicle(
     h, c, v, resampled = uniform_grid(t, command, velocity, config)
     fits = tuple(fit_axis(c[:, k], v[:, k], h, config, axis) for k, axis in enumerate(AXIS_NAMES))
     horizontal = [f.response_time for f in fits[:2] if f.response_time is not None]
-    delays = [f.delay for f in fits if f.delay is not None]
+    horizontal_delays = [f.delay for f in fits[:2] if f.delay is not None]
+    vertical_delay = fits[2].delay
+    delay = max(horizontal_delays) if horizontal_delays else vertical_delay
     return VehicleIdentification(
         axes=fits,
         samples=len(c),
@@ -306,14 +312,15 @@ def identify_vehicle(
         resampled=resampled,
         horizontal_response_time=sum(horizontal) / len(horizontal) if horizontal else None,
         vertical_response_time=fits[2].response_time,
-        command_delay=max(delays) if delays else None,
+        command_delay=delay,
+        vertical_command_delay=vertical_delay,
         warnings=_warnings(fits, config),
     )
 
 
 def _warnings(fits: tuple[AxisFit, ...], config: IdentificationConfig) -> tuple[str, ...]:
-    """What the user should know about the combined values: x and y that differ, a horizontal
-    value from one axis only, delays that differ."""
+    """What the user should know about the combined values: x and y response times or delays
+    that differ, a horizontal value from one axis only."""
     warnings = []
     horizontal = [f.response_time for f in fits[:2] if f.response_time is not None]
     if len(horizontal) == 2 and abs(horizontal[0] - horizontal[1]) > (
@@ -329,11 +336,11 @@ def _warnings(fits: tuple[AxisFit, ...], config: IdentificationConfig) -> tuple[
         warnings.append(
             f"horizontal_response_time is from one axis only ({unusable.axis}: {unusable.message})"
         )
-    delays = [f.delay for f in fits if f.delay is not None]
-    if delays and max(delays) - min(delays) > config.max_delay_spread:
-        spread = ", ".join(f"{f.axis} {f.delay:.3f} s" for f in fits if f.delay is not None)
+    delays = [f.delay for f in fits[:2] if f.delay is not None]
+    if len(delays) == 2 and max(delays) - min(delays) > config.max_delay_spread:
+        spread = ", ".join(f"{f.axis} {f.delay:.3f} s" for f in fits[:2] if f.delay is not None)
         warnings.append(
-            f"the axes' delays span more than {config.max_delay_spread:g} s ({spread}): "
-            "command_delay is the largest, so the others act earlier than the plan assumes"
+            f"the x and y delays differ by more than {config.max_delay_spread:g} s ({spread}): "
+            "command_delay is the larger, so the other axis acts earlier than the plan assumes"
         )
     return tuple(warnings)

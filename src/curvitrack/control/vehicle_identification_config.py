@@ -76,8 +76,8 @@ class IdentificationConfig(Config):
     max_delay_spread: float = Field(
         0.05,
         ge=0.0,
-        description="warn when the usable axes' delays span more than this: the one "
-        "command_delay (their largest) then makes the faster axes act earlier than the plan "
+        description="warn when the x and y delays differ by more than this: the one horizontal "
+        "command_delay (their larger) then makes the faster axis act earlier than the plan "
         "assumes [s] (chosen here: several samples of a 50-100 Hz log, far beyond the fit's "
         "scatter; docs/results/vehicle-identification.md)",
     )

@@ -92,6 +92,7 @@ CONFIG_PARAMETERS: dict[str, tuple[str, str]] = {
     "~horizontal_response_time": ("vehicle", "horizontal_response_time"),
     "~vertical_response_time": ("vehicle", "vertical_response_time"),
     "~command_delay": ("vehicle", "command_delay"),
+    "~vertical_command_delay": ("vehicle", "vertical_command_delay"),
     "~tracking_start": ("tracking", "start"),
 }
 
@@ -216,6 +217,7 @@ class AutopilotNode:
             "horizontal_response_time": vehicle.horizontal_lag,
             "vertical_response_time": vehicle.vertical_response_time,
             "command_delay": vehicle.command_delay,
+            "vertical_command_delay": vehicle.vertical_delay,
         }
         self.autopilot = Autopilot(config)
         rospy.loginfo(
@@ -569,7 +571,7 @@ def main(argv: list[str] | None = None) -> int:
         f"curvitrack-ros: tracking start {tracking['start']!r}, response times "
         f"{tracking['horizontal_response_time']:g} s horizontal, "
         f"{tracking['vertical_response_time']:g} s vertical, command delay "
-        f"{tracking['command_delay']:g} s"
+        f"{tracking['command_delay']:g} s ({tracking['vertical_command_delay']:g} s vertical)"
     )
     if node.camera is not None:
         rospy.loginfo(

@@ -11,7 +11,7 @@ UAV and camera.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from pydantic import Field, model_validator
 
@@ -232,7 +232,7 @@ def vehicle_limits(config: ChaseConfig) -> VehicleLimits:
         px4 = config.px4_velocity
         horizontal_speed = min(horizontal_speed, px4.xy_vel_max)
         vertical_speed = min(vertical_speed, px4.z_vel_max_up, px4.z_vel_max_dn)
-    horizontal, vertical, delay = vehicle_response(config)
+    horizontal, vertical, delay, vertical_delay = vehicle_response(config)
     scale = config.response_time_scale
     return VehicleLimits(
         max_horizontal_speed=horizontal_speed,
@@ -246,10 +246,21 @@ def vehicle_limits(config: ChaseConfig) -> VehicleLimits:
         vertical_response_time=scale * vertical,
         horizontal_response_time=scale * horizontal,
         command_delay=delay,
+        vertical_command_delay=vertical_delay,
     )
 
 
-def vehicle_response(config: ChaseConfig) -> tuple[float, float, float]:
+class VehicleResponse(NamedTuple):
+    """A vehicle's response as the autopilot is told it: first-order lags [s] behind delays
+    [s] (``vertical_delay`` None: ``delay``)."""
+
+    horizontal: float
+    vertical: float
+    delay: float
+    vertical_delay: float | None = None
+
+
+def vehicle_response(config: ChaseConfig) -> VehicleResponse:
     """The true (horizontal response time [s], vertical response time [s], command delay [s])
     of ``config``'s vehicle interface, as first-order lags behind a delay
     (docs/simulator.md, "Vehicle interfaces"):
@@ -257,8 +268,8 @@ def vehicle_response(config: ChaseConfig) -> tuple[float, float, float]:
     * ``mrs``: horizontal ``mrs.horizontal_response_time`` (the tracker's equivalent lag,
       measured by a step test), vertical 1 / ``uav.controller.kv_z``, no delay;
     * ``velocity-lag``: its time constants and delay;
-    * ``px4-velocity``: ``px4_velocity``'s response times (its loops' equivalent lags, measured
-      by a step test), no delay;
+    * ``px4-velocity``: ``px4_velocity``'s response times and delays (by default its loops'
+      equivalent delay-free lags, measured by a step test);
     * ``rotorpy``: with ``rotorpy.reference`` "velocity", ``rotorpy``'s response times and
       delay (a fit of its step test: docs/simulator.md, "Cross-check on rotorpy"); with
       "full-state", horizontal 0 (it tracks the plan's full state, acceleration included),
@@ -271,10 +282,13 @@ def vehicle_response(config: ChaseConfig) -> tuple[float, float, float]:
     interface = config.vehicle_interface
     if interface == "velocity-lag":
         lag = config.velocity_lag
-        return lag.horizontal_time_constant, lag.vertical_time_constant, lag.delay
+        return VehicleResponse(lag.horizontal_time_constant, lag.vertical_time_constant, lag.delay)
     if interface == "px4-velocity":
         px4 = config.px4_velocity
-        return px4.horizontal_response_time, px4.vertical_response_time, 0.0
+        return VehicleResponse(
+            px4.horizontal_response_time, px4.vertical_response_time, px4.command_delay,
+            px4.vertical_command_delay,
+        )  # fmt: skip
     velocity_gain = config.uav.controller.kv_z
     if velocity_gain <= 0.0:
         raise InputError(
@@ -284,14 +298,15 @@ def vehicle_response(config: ChaseConfig) -> tuple[float, float, float]:
     if interface == "rotorpy":
         rotorpy = config.rotorpy
         if rotorpy.reference == "velocity":
-            return (
+            return VehicleResponse(
                 rotorpy.horizontal_response_time,
                 rotorpy.vertical_response_time,
                 rotorpy.command_delay,
             )
-        return 0.0, 1.0 / velocity_gain, 0.0  # tracks the plan: no horizontal lag to model
+        # tracks the plan: no horizontal lag to model
+        return VehicleResponse(0.0, 1.0 / velocity_gain, 0.0)
     vertical = config.mrs.vertical_response_time
-    return (
+    return VehicleResponse(
         config.mrs.horizontal_response_time,
         1.0 / velocity_gain if vertical is None else vertical,
         config.mrs.command_delay,

@@ -229,6 +229,20 @@ class Px4VelocityConfig(Config):
         description="[s] the same for the vertical response (1 / K_P = 0.25 s with ideal "
         "thrust; the integral term makes the response faster at first)",
     )
+    command_delay: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        description="[s] the horizontal command delay the autopilot is told (0: the response "
+        "times above are delay-free equivalent lags); with a lag-and-delay fit per axis "
+        "(identify-vehicle, curvitrack.sim.step_test.identify_response) the horizontal delay",
+    )
+    vertical_command_delay: float | None = Field(
+        None,
+        ge=0.0,
+        le=1.0,
+        description="[s] the vertical command delay the autopilot is told; None: command_delay",
+    )
 
     @model_validator(mode="after")
     def _thrust_range(self) -> Px4VelocityConfig:
