@@ -184,6 +184,8 @@ def test_the_cli_prints_the_vehicle_lines_and_json(tmp_path, capsys):
     assert pasted["horizontal_response_time"] == pytest.approx(0.55, rel=0.05)
     assert pasted["command_delay"] == pytest.approx(0.04, abs=0.005)
     assert pasted["vertical_command_delay"] == pytest.approx(0.04, abs=0.005)
+    # the delay-free alternative is commented out: pasting the block gives the fit
+    assert "# horizontal_response_time = " in out and "# command_delay = 0.0" in out
     T650_LIMITS.model_validate(T650_LIMITS.model_dump() | pasted)  # the lines are valid limits
     assert main(["identify-vehicle", str(log), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
@@ -384,6 +386,10 @@ def test_the_px4_velocity_interface_responds_as_its_velocity_gains_with_a_tilt_d
     assert x.delay > 0.1 and x.delay > 3 * z.delay
     assert result.command_delay == max(x.delay, y.delay)
     assert result.vertical_command_delay == z.delay  # each axis group its own delay
+    # the delay-free alternative absorbs the tilt's delay into a longer lag
+    assert x.response_time < x.equivalent_lag < x.response_time + 2.0 * x.delay
+    assert result.equivalent_horizontal_response_time == pytest.approx(x.equivalent_lag, rel=1e-3)
+    assert result.equivalent_vertical_response_time == z.equivalent_lag
     assert not any("delays" in warning for warning in result.warnings)
 
 

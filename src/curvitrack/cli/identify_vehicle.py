@@ -77,8 +77,26 @@ def vehicle_lines(result: VehicleIdentification) -> str:
         lines.append(f"command_delay = {result.command_delay:.3f}   # the largest of {sources}")
     if result.vertical_command_delay is not None:
         lines.append(f"vertical_command_delay = {result.vertical_command_delay:.3f}   # z")
+    lines += _equivalent_lines(result)
     lines += [f"# warning: {warning}" for warning in result.warnings]
     return "\n".join(lines)
+
+
+def _equivalent_lines(result: VehicleIdentification) -> list[str]:
+    """The delay-free alternative, commented out (docs/vehicle-identification.md)."""
+    horizontal = result.equivalent_horizontal_response_time
+    vertical = result.equivalent_vertical_response_time
+    if horizontal is None and vertical is None:
+        return []
+    lines = [
+        "# or the delay-free equivalent lags, for a response that is not a lag behind a delay",
+        "# (they fly the simulated PX4 loop better than its fit above): try both in simulation",
+    ]
+    if horizontal is not None:
+        lines.append(f"# horizontal_response_time = {horizontal:.3f}")
+    if vertical is not None:
+        lines.append(f"# vertical_response_time = {vertical:.3f}")
+    return [*lines, "# command_delay = 0.0", "# vertical_command_delay = 0.0"]
 
 
 def _read_log(log: Path, command_topic: str | None, velocity_topic: str | None) -> VelocityLog:

@@ -29,6 +29,7 @@ No dependency on curvitrack.sim: it runs on logs of real vehicles.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass
 from typing import Literal
@@ -58,6 +59,8 @@ class AxisFit:
         rms: RMS residual of the simulated to the measured velocity [m/s] (None: not fitted).
         r_squared: fraction of the measured velocity's variance explained (None: not fitted,
             or the velocity is constant).
+        equivalent_lag: tau [s] of the best delay-free lag, d = 0 (None unless ok): the
+            alternative model of a response that is not a lag behind a delay.
     """
 
     axis: str
@@ -67,6 +70,7 @@ class AxisFit:
     delay: float | None
     rms: float | None
     r_squared: float | None
+    equivalent_lag: float | None = None
 
     @property
     def usable(self) -> bool:
@@ -89,6 +93,8 @@ class VehicleIdentification:
             when neither is usable) [s].
         vertical_command_delay: the z delay [s] (a multicopter's thrust answers before its
             tilt: the vertical delay is the shorter).
+        equivalent_horizontal_response_time, equivalent_vertical_response_time: the same as
+            the response times for the delay-free lags (:attr:`AxisFit.equivalent_lag`).
         warnings: what the user should know about these values.
     """
 
@@ -100,6 +106,8 @@ class VehicleIdentification:
     vertical_response_time: float | None
     command_delay: float | None
     vertical_command_delay: float | None
+    equivalent_horizontal_response_time: float | None
+    equivalent_vertical_response_time: float | None
     warnings: tuple[str, ...]
 
     def as_dict(self) -> dict:
@@ -138,7 +146,7 @@ def _sse(
     command: Series, velocity: Series, sample_time: float, response_time: float, delay: float
 ) -> float:
     error = simulate_response(command, velocity[0], sample_time, response_time, delay) - velocity
-    return float(error @ error)
+    return float(np.sum(error**2))
 
 
 def _best_response_time(
@@ -156,6 +164,15 @@ def _best_response_time(
         options={"xatol": config.response_time_tolerance},
     )
     return float(result.x), float(result.fun)
+
+
+def equivalent_lag(
+    command: Series, velocity: Series, sample_time: float, config: IdentificationConfig
+) -> float:
+    """tau [s] of the delay-free first-order lag whose response to ``command`` (zero-order
+    hold on a uniform grid of step ``sample_time`` [s]) fits ``velocity`` best in least squares:
+    the equivalent lag of a response that is not a lag behind a delay."""
+    return _best_response_time(command, velocity, sample_time, 0.0, config)[0]
 
 
 def fit_axis(
@@ -192,7 +209,11 @@ def fit_axis(
         if refined.fun < scores[best]:
             delay = float(refined.x)
     tau, sse = _best_response_time(command, velocity, sample_time, delay, config)
-    return _judge(axis, tau, delay, sse, velocity, config)
+    fit = _judge(axis, tau, delay, sse, velocity, config)
+    if not fit.usable:
+        return fit
+    equivalent = equivalent_lag(command, velocity, sample_time, config)
+    return dataclasses.replace(fit, equivalent_lag=equivalent)
 
 
 def _judge(
@@ -303,6 +324,7 @@ def identify_vehicle(
     fits = tuple(fit_axis(c[:, k], v[:, k], h, config, axis) for k, axis in enumerate(AXIS_NAMES))
     horizontal = [f.response_time for f in fits[:2] if f.response_time is not None]
     horizontal_delays = [f.delay for f in fits[:2] if f.delay is not None]
+    equivalent = [f.equivalent_lag for f in fits[:2] if f.equivalent_lag is not None]
     vertical_delay = fits[2].delay
     delay = max(horizontal_delays) if horizontal_delays else vertical_delay
     return VehicleIdentification(
@@ -314,6 +336,10 @@ def identify_vehicle(
         vertical_response_time=fits[2].response_time,
         command_delay=delay,
         vertical_command_delay=vertical_delay,
+        equivalent_horizontal_response_time=(
+            sum(equivalent) / len(equivalent) if equivalent else None
+        ),
+        equivalent_vertical_response_time=fits[2].equivalent_lag,
         warnings=_warnings(fits, config),
     )
 

@@ -30,11 +30,11 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import Field
-from scipy.optimize import minimize_scalar
 
 from curvitrack.configbase import Config, require_finite
 from curvitrack.control.uav_model import VELOCITY
-from curvitrack.control.vehicle_identification import simulate_response
+from curvitrack.control.vehicle_identification import equivalent_lag
+from curvitrack.control.vehicle_identification_config import IdentificationConfig
 from curvitrack.errors import InputError
 from curvitrack.io.table import write_table
 from curvitrack.io.velocity_log import COMMAND_COLUMNS, MEASURED_COLUMNS, VelocityLog
@@ -139,7 +139,8 @@ def write_step_test_csv(log: VelocityLog, path: str | Path) -> Path:
 #: the step test of :func:`measure_response_times` (module docstring)
 RESPONSE_STEPS = StepTestConfig(amplitudes=(1.0, -1.0))
 #: the largest tau [s] the fit of :func:`equivalent_lags` considers, and its tolerance [s]
-_MAX_LAG, _LAG_TOLERANCE = 5.0, 1e-5
+#: the equivalent-lag fit: tau in [0, 5] s to 1e-5 s
+_EQUIVALENT_FIT = IdentificationConfig(max_response_time=5.0, response_time_tolerance=1e-5)
 
 
 def equivalent_lags(log: VelocityLog) -> tuple[float, float, float]:
@@ -147,19 +148,11 @@ def equivalent_lags(log: VelocityLog) -> tuple[float, float, float]:
     the log's command (zero-order hold) fits its velocity best in least squares; ``log`` on a
     uniform grid, as :func:`fly_step_test` writes it."""
     step = float(log.t[1] - log.t[0])
-    lags = []
-    for k in range(3):
-        command, velocity = log.command[:, k], log.velocity[:, k]
-
-        def error(tau: float) -> float:
-            simulated = simulate_response(command, velocity[0], step, tau, 0.0)  # noqa: B023
-            return float(np.sum((simulated - velocity) ** 2))  # noqa: B023
-
-        fit = minimize_scalar(
-            error, bounds=(0.0, _MAX_LAG), method="bounded", options={"xatol": _LAG_TOLERANCE}
-        )
-        lags.append(float(fit.x))
-    return lags[0], lags[1], lags[2]
+    x, y, z = (
+        equivalent_lag(log.command[:, k], log.velocity[:, k], step, _EQUIVALENT_FIT)
+        for k in range(3)
+    )
+    return x, y, z
 
 
 def measure_response_times(config: ChaseConfig) -> tuple[float, float]:
