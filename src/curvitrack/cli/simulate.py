@@ -14,6 +14,7 @@ from curvitrack.cli.conditions_option import (
     resolve_conditions,
     sea_state_option,
 )
+from curvitrack.cli.study_options import on_command_line
 from curvitrack.cli.vehicle_options import VEHICLE_PARAMETERS, vehicle_options, vehicle_values
 from curvitrack.configbase import require_finite
 from curvitrack.errors import InputError
@@ -152,9 +153,9 @@ def simulate(
     context = click.get_current_context()
     if not uav:
         for name in ("landing_time", "predictor", *VEHICLE_PARAMETERS, *CAMERA_PARAMETERS):
-            if context.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT:
+            if on_command_line(context, name):
                 raise InputError(f"--{name.replace('_', '-')} needs --uav")
-    elif context.get_parameter_source("sensor_names") is not click.core.ParameterSource.DEFAULT:
+    elif on_command_line(context, "sensor_names"):
         raise InputError("--sensors: with --uav the sensors are the Autopilot's (its camera's "
                          "AprilTag poses); leave --sensors out")  # fmt: skip
     unknown = [name for name in names if name not in SENSOR_NAMES]

@@ -17,9 +17,9 @@ The log is the format of ``curvitrack identify-vehicle`` (:mod:`curvitrack.io.ve
 autopilot is told of the ``mrs`` and ``px4-velocity`` vehicles (``MrsInterfaceConfig``,
 ``Px4VelocityConfig``): the :data:`RESPONSE_STEPS` test (steps of +-1 m/s, inside every
 interface's speed and acceleration limits) and per axis the tau of the least-squares fit of a
-delay-free lag, dv/dt = (c - v) / tau, to it (:func:`equivalent_lags`; the model's simulation is
-:func:`~curvitrack.control.vehicle_identification.simulate_response`, the one
-``identify-vehicle`` fits, there with a delay).
+delay-free lag, dv/dt = (c - v) / tau, to it (:func:`equivalent_lags`:
+:func:`~curvitrack.control.vehicle_identification.equivalent_lag`, the alternative that
+``identify-vehicle`` prints beside its lag-and-delay fit).
 """
 
 from __future__ import annotations
